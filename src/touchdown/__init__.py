@@ -1,0 +1,52 @@
+"""touchdown: risk-averse landing-site selection under altitude-limited information."""
+
+from touchdown.errors import TouchdownError
+from touchdown.grid import ACTIONS
+from touchdown.metrics import Summary, certainty_equivalent, summarize
+from touchdown.params import Params
+from touchdown.planners import OneStepPlanner, OracleExact, Policy, oracle_exact_target
+from touchdown.policies import PolicySpec, build_policy, policy_names, register_policy
+from touchdown.scores import SCORES, get_score, register_score
+from touchdown.sensing import Belief, schedule, sense
+from touchdown.simulate import EpisodeRecord, run_episode
+from touchdown.terrain import (
+    Terrain,
+    load_terrain,
+    make_terrain,
+    register_prior,
+    register_refinement,
+    save_terrain,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ACTIONS",
+    "Belief",
+    "EpisodeRecord",
+    "OneStepPlanner",
+    "OracleExact",
+    "Params",
+    "Policy",
+    "PolicySpec",
+    "SCORES",
+    "Summary",
+    "Terrain",
+    "TouchdownError",
+    "build_policy",
+    "certainty_equivalent",
+    "get_score",
+    "load_terrain",
+    "make_terrain",
+    "oracle_exact_target",
+    "policy_names",
+    "register_policy",
+    "register_prior",
+    "register_refinement",
+    "register_score",
+    "run_episode",
+    "save_terrain",
+    "schedule",
+    "sense",
+    "summarize",
+]

@@ -1,0 +1,43 @@
+"""The ``touchdown`` command (SPEC §9). Commands live in the modules imported below."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from touchdown.errors import TouchdownError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="touchdown")
+def cli() -> None:
+    """Risk-averse landing-site selection under altitude-limited information."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: bad input of any kind is one stderr line and a non-zero exit."""
+    try:
+        cli.main(args=argv, prog_name="touchdown", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.UsageError as exc:
+        click.echo(f"touchdown: error: {exc.format_message()}".replace("\n", " "), err=True)
+        return 2
+    except (TouchdownError, click.ClickException) as exc:
+        message = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
+        click.echo(f"touchdown: error: {message}".replace("\n", " "), err=True)
+        return 2
+    except click.Abort:
+        click.echo("touchdown: interrupted", err=True)
+        return 130
+    except KeyboardInterrupt:
+        click.echo("touchdown: interrupted", err=True)
+        return 130
+    return 0
+
+
+from touchdown.cli import run as _run  # noqa: E402,F401  (registers terrain/episode/compare)
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

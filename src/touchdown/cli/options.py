@@ -1,0 +1,142 @@
+"""Shared command-line options (SPEC §9): problem options and policy options."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import click
+
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: CLI option name → Params field, for every problem option of §9.
+PROBLEM_FIELDS: dict[str, str] = {
+    "rows": "rows",
+    "cols": "cols",
+    "z0": "z0",
+    "z_upd": "z_upd",
+    "k": "k",
+    "sigma_noise": "sigma_noise",
+    "theta": "theta",
+    "c_move": "c_move",
+    "beta": "beta",
+    "lambda_travel": "lambda_travel",
+    "lambda_explore": "lambda_explore",
+    "start": "start",
+}
+
+
+def problem_options(fn: F) -> F:
+    """Add the problem options of §9; unset ones keep the SPEC defaults."""
+    defaults = Params()
+    opts = [
+        click.option("--rows", type=click.IntRange(min=1), help=f"Grid rows [{defaults.rows}]."),
+        click.option("--cols", type=click.IntRange(min=1), help=f"Grid columns [{defaults.cols}]."),
+        click.option(
+            "--z0", type=click.IntRange(min=1), help=f"Start altitude = decisions [{defaults.z0}]."
+        ),
+        click.option(
+            "--z-upd",
+            type=click.IntRange(min=1),
+            help=f"Altitude where sensing turns informative [{defaults.z_upd}].",
+        ),
+        click.option(
+            "--k",
+            type=click.FloatRange(min=0),
+            help=f"Schedule sharpness, 0 = linear [{defaults.k:g}].",
+        ),
+        click.option(
+            "--sigma-noise",
+            type=click.FloatRange(min=0),
+            help=f"Initial ambiguity sigma_0 [{defaults.sigma_noise:g}].",
+        ),
+        click.option(
+            "--theta",
+            type=click.FloatRange(min=0, max=math.pi / 2, max_open=True),
+            help="Sensor cone half-angle in radians [pi/8].",
+        ),
+        click.option(
+            "--c-move",
+            type=click.FloatRange(min=0),
+            help=f"Cost of each lateral action [{defaults.c_move:g}].",
+        ),
+        click.option(
+            "--beta",
+            type=click.FloatRange(min=0, min_open=True),
+            help=f"Risk aversion beta [{defaults.beta:g}].",
+        ),
+        click.option(
+            "--lambda-travel",
+            type=click.FloatRange(min=0),
+            help="Travel weight per cell of L1 distance [c_move].",
+        ),
+        click.option(
+            "--lambda-explore",
+            type=click.FloatRange(min=0),
+            help=f"Exploration-bonus weight [{defaults.lambda_explore:g}, tuned].",
+        ),
+        click.option(
+            "--start",
+            type=(int, int),
+            default=None,
+            metavar="I J",
+            help="Starting cell, 0-based [grid centre].",
+        ),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def policy_options(fn: F) -> F:
+    """Add the policy options of §9."""
+    opts = [
+        click.option(
+            "--policy", "policy", required=True, help="Policy name (see `touchdown policies`)."
+        ),
+        click.option(
+            "--alpha",
+            type=click.FloatRange(min=0, max=1, min_open=True, max_open=True),
+            help="CVaR/EVaR level alpha in (0, 1) [0.8].",
+        ),
+        click.option("--explore", is_flag=True, help="Use the exploratory one-step planner."),
+        click.option("--iterations", type=click.IntRange(min=1), help="MCTS iterations [700]."),
+        click.option(
+            "--exploration-constant",
+            type=click.FloatRange(min=0),
+            help="MCTS UCT exploration constant [3.0].",
+        ),
+        click.option("--score", help="Rollout score of mcts-blackbox [mean]."),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def pop_problem(kwargs: dict[str, Any]) -> tuple[dict[str, Any], frozenset[str]]:
+    """Take the problem options out of ``kwargs``: (Params changes, names given explicitly)."""
+    changes = {}
+    for option, field in PROBLEM_FIELDS.items():
+        value = kwargs.pop(option, None)
+        if value is not None:
+            changes[field] = value
+    return changes, frozenset(changes)
+
+
+def pop_policy(kwargs: dict[str, Any]) -> PolicySpec:
+    """Take the policy options out of ``kwargs`` and build the spec (validated)."""
+    name = kwargs.pop("policy")
+    explore = kwargs.pop("explore", False)
+    settings = {
+        key: kwargs.pop(key, None)
+        for key in ("alpha", "iterations", "exploration_constant", "score")
+    }
+    spec = PolicySpec.parse(name)
+    given = {key: value for key, value in settings.items() if value is not None}
+    if explore:
+        given["explore"] = True
+    return spec.with_(**given) if given else spec

@@ -1,0 +1,183 @@
+"""``touchdown terrain``, ``episode``, ``compare`` and ``policies`` (SPEC §9)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import click
+import pandas as pd
+
+from touchdown.cli import cli
+from touchdown.cli.options import policy_options, pop_policy, pop_problem, problem_options
+from touchdown.errors import TouchdownError
+from touchdown.params import Params
+from touchdown.policies import HEURISTIC_POLICIES, LABELS, PolicySpec, policy_names
+from touchdown.simulate import run_episode
+from touchdown.sweep import episode_rows, summary_table
+from touchdown.terrain import (
+    PRIOR_GENERATORS,
+    REFINEMENT_GENERATORS,
+    Terrain,
+    load_terrain,
+    make_terrain,
+    save_terrain,
+)
+
+
+@cli.command()
+@click.option("--seed", type=int, required=True, help="Base seed S of the sweep.")
+@click.option(
+    "--grid",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Grid number g within the sweep.",
+)
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Output .npz file.")
+@click.option(
+    "--prior",
+    type=click.Choice(sorted(PRIOR_GENERATORS)),
+    default="smooth",
+    show_default=True,
+    help="Prior generator.",
+)
+@click.option(
+    "--refinement",
+    type=click.Choice(sorted(REFINEMENT_GENERATORS)),
+    default="gaussian",
+    show_default=True,
+    help="Refinement generator.",
+)
+@problem_options
+def terrain(seed: int, grid: int, out: str, prior: str, refinement: str, **kwargs: Any) -> None:
+    """Draw one terrain (SPEC §2) and write it as a terrain file."""
+    changes, explicit = pop_problem(kwargs)
+    params = Params(**changes)
+    drawn = make_terrain(params, seed, grid, prior=prior, refinement=refinement)
+    save_terrain(
+        Terrain(
+            prior=drawn.prior,
+            refinement=drawn.refinement,
+            start=params.start if "start" in explicit else None,
+            sigma_noise=params.sigma_noise,
+        ),
+        out,
+    )
+    click.echo(f"wrote {out} ({params.rows}x{params.cols}, seed {seed}, grid {grid})")
+
+
+@cli.command()
+@click.option(
+    "--terrain",
+    "terrain_file",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="Terrain file (.npz) to land on.",
+)
+@policy_options
+@problem_options
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (SPEC §9).")
+def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
+    """Run one episode of one policy on a terrain file."""
+    spec = pop_policy(kwargs)
+    changes, explicit = pop_problem(kwargs)
+    land = load_terrain(terrain_file)
+    params = land.params_for(Params(**_fit_start(changes, land)), explicit)
+    record = run_episode(spec, land, params)
+    if as_json:
+        click.echo(json.dumps(record.to_json()))
+        return
+    click.echo(f"policy        {spec.label} ({spec.key})")
+    click.echo(f"landing cell  {record.landing_cell}")
+    click.echo(f"landing value {record.landing_value:.4f}")
+    click.echo(f"lateral moves {record.lateral_moves}")
+    click.echo(f"actions       {' '.join(record.action_names)}")
+
+
+def _fit_start(changes: dict[str, Any], land: Terrain) -> dict[str, Any]:
+    """Problem changes with the terrain's shape, so a given start is checked on that grid."""
+    return {**changes, "rows": land.shape[0], "cols": land.shape[1]}
+
+
+def parse_policies(text: str) -> list[PolicySpec]:
+    """A comma-separated list of policy specs; ``heuristics`` expands to the paper's eight."""
+    specs: list[PolicySpec] = []
+    for item in (part.strip() for part in text.split(",")):
+        if not item:
+            continue
+        if item == "heuristics":
+            specs.extend(PolicySpec.parse(p) for p in HEURISTIC_POLICIES)
+        else:
+            specs.append(PolicySpec.parse(item))
+    if not specs:
+        raise TouchdownError("no policies given")
+    return specs
+
+
+@cli.command()
+@click.option(
+    "--policies",
+    default="heuristics,oracle-exact",
+    show_default=True,
+    help="Comma-separated policy specs, e.g. 'mean,cvar:explore:alpha=0.25'.",
+)
+@click.option(
+    "--grids", type=click.IntRange(min=1), default=200, show_default=True, help="Number of grids N."
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Base seed of the grids.")
+@click.option("--figure", type=click.Path(dir_okay=False), help="Write the figure (PNG) here.")
+@click.option(
+    "--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the summary table (CSV) here."
+)
+@problem_options
+def compare(
+    policies: str, grids: int, seed: int, figure: str | None, csv_path: str | None, **kwargs: Any
+) -> None:
+    """Run N grids of one regime for several policies; print mean, P1, CE per policy."""
+    specs = parse_policies(policies)
+    changes, _ = pop_problem(kwargs)
+    params = Params(**changes)
+    rows = episode_rows(params, specs, seed, range(grids))
+    table = summary_table(pd.DataFrame(rows), params.beta)
+    click.echo(
+        f"k = {params.k:g}, sigma_noise = {params.sigma_noise:g}, {grids} grids, seed {seed}"
+    )
+    click.echo(format_summary(table))
+    if csv_path:
+        table.to_csv(csv_path, index=False)
+    if figure:
+        from touchdown.plots import primary_figure
+
+        primary_figure(
+            table,
+            figure,
+            f"Landing value over {grids} grids, k = {params.k:g}, "
+            f"σ_noise = {params.sigma_noise:g} (95 % bootstrap intervals)",
+        )
+        click.echo(f"wrote {figure}")
+
+
+def format_summary(table: pd.DataFrame) -> str:
+    """A plain-text table: mean, P1, CE with 95 % intervals, and decision time."""
+    head = (
+        f"{'policy':<22} {'mean [95% CI]':>22} {'P1 [95% CI]':>24} {'CE [95% CI]':>24}"
+        f" {'ms/step':>8}"
+    )
+    lines = [head, "-" * len(head)]
+    for row in table.itertuples():
+        lines.append(
+            f"{row.label:<22} "
+            f"{row.mean:7.3f} [{row.mean_lo:6.2f},{row.mean_hi:6.2f}] "
+            f"{row.p1:8.3f} [{row.p1_lo:6.2f},{row.p1_hi:6.2f}] "
+            f"{row.ce:8.3f} [{row.ce_lo:6.2f},{row.ce_hi:6.2f}] "
+            f"{row.step_ms_mean:8.3f}"
+        )
+    return "\n".join(lines)
+
+
+@cli.command(name="policies")
+def list_policies() -> None:
+    """List every policy name with its label."""
+    for name in policy_names():
+        click.echo(f"{name:<20} {LABELS.get(name, name)}")

@@ -1,0 +1,94 @@
+"""Figures drawn from summary tables (never from re-run episodes)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+#: Policies that know more than the lander can (SPEC §6): drawn apart as references.
+REFERENCE_POLICIES = ("mcts-oracle", "mcts-blackbox", "oracle-exact")
+
+
+def is_reference(policy: str) -> bool:
+    """Whether a policy key names a high-information reference."""
+    return policy.split(":")[0] in REFERENCE_POLICIES
+
+
+def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
+    """Mean, P1 and CE per policy with 95 % bootstrap intervals (SPEC §8 product (a)).
+
+    ``table`` is a :func:`touchdown.sweep.summary_table`. Written as PNG (and PDF when
+    ``path`` ends in .pdf); references are hatched grey, the lander's policies blue, MCTS
+    policies orange.
+    """
+    metrics = [
+        ("mean", "mean_lo", "mean_hi", "Mean landing value"),
+        ("p1", "p1_lo", "p1_hi", "1st percentile (P1)"),
+        ("ce", "ce_lo", "ce_hi", "Certainty equivalent (CE, β=0.5)"),
+    ]
+    labels = list(table["label"])
+    y = np.arange(len(labels))[::-1]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 0.42 * len(labels) + 1.8), sharey=True)
+    for ax, (col, lo, hi, name) in zip(axes, metrics, strict=True):
+        values = table[col].to_numpy()
+        err = np.vstack([values - table[lo].to_numpy(), table[hi].to_numpy() - values])
+        for yi, policy, value, e_lo, e_hi in zip(
+            y, table["policy"], values, err[0], err[1], strict=True
+        ):
+            ref = is_reference(policy)
+            colour = "0.6" if ref else ("tab:orange" if policy.startswith("mcts") else "tab:blue")
+            ax.barh(
+                yi,
+                value,
+                color=colour,
+                hatch="//" if ref else None,
+                edgecolor="0.3",
+                linewidth=0.5,
+            )
+            ax.errorbar(value, yi, xerr=[[e_lo], [e_hi]], color="black", capsize=3, lw=1)
+            ax.text(
+                value + e_hi + 0.01 * np.ptp(ax.get_xlim()),
+                yi,
+                f"{value:.2f}",
+                va="center",
+                fontsize=8,
+            )
+        mean_rows = table.index[table["policy"] == "mean"]
+        if len(mean_rows):
+            ax.axvline(values[mean_rows[0]], color="tab:red", ls="--", lw=1, label="Mean (greedy)")
+        ax.set_title(name)
+        ax.set_xlabel("landing value (higher is better)")
+        ax.grid(axis="x", alpha=0.3)
+        lo_all = min(0.0, float(np.min(table[lo])))
+        hi_all = float(np.max(table[hi]))
+        ax.set_xlim(lo_all, hi_all + 0.15 * (hi_all - lo_all))
+    axes[0].set_yticks(y, labels)
+    handles = [
+        plt.Rectangle((0, 0), 1, 1, color="tab:blue"),
+        plt.Rectangle((0, 0), 1, 1, color="tab:orange"),
+        plt.Rectangle((0, 0), 1, 1, facecolor="0.6", hatch="//", edgecolor="0.3"),
+        plt.Line2D([0], [0], color="tab:red", ls="--"),
+    ]
+    fig.legend(
+        handles,
+        [
+            "closed-form heuristic",
+            "MCTS (lander's belief)",
+            "high-information reference",
+            "Mean (greedy) baseline",
+        ],
+        loc="lower center",
+        ncol=4,
+        frameon=False,
+    )
+    fig.suptitle(title)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

@@ -1,0 +1,128 @@
+"""The episode runner: one policy, one terrain, z0 decisions, one landing (SPEC §1, §3)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from touchdown.grid import ACTIONS, is_lateral, move, unravel
+from touchdown.params import Params
+from touchdown.planners import Policy
+from touchdown.policies import PolicySpec, build_policy
+from touchdown.sensing import Belief, sense, touchdown
+from touchdown.terrain import Terrain
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """What happened in one episode.
+
+    Attributes:
+        policy: The policy's name (its spec key).
+        path: Cells from the start to the landing cell, ``z0 + 1`` entries.
+        actions: Action indices into ACTIONS, ``z0`` entries.
+        targets: Each decision's target cell, or ``None`` where the policy has none.
+        step_seconds: Wall time of each decision alone (sensing and motion excluded).
+        landing_cell: Where the lander touched down.
+        landing_value: v = Y(landing) − c_move × lateral_moves (§1).
+        lateral_moves: Number of lateral actions, saturated ones included.
+
+    """
+
+    policy: str
+    path: tuple[tuple[int, int], ...]
+    actions: tuple[int, ...]
+    targets: tuple[tuple[int, int] | None, ...]
+    step_seconds: tuple[float, ...]
+    landing_cell: tuple[int, int]
+    landing_value: float
+    lateral_moves: int
+
+    @property
+    def action_names(self) -> list[str]:
+        """The actions by name."""
+        return [ACTIONS[a] for a in self.actions]
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object of ``touchdown episode --json`` (SPEC §9)."""
+        return {
+            "policy": self.policy,
+            "landing_cell": list(self.landing_cell),
+            "landing_value": self.landing_value,
+            "lateral_moves": self.lateral_moves,
+            "actions": self.action_names,
+            "path": [list(c) for c in self.path],
+            "targets": [None if t is None else list(t) for t in self.targets],
+            "step_seconds": list(self.step_seconds),
+        }
+
+
+def landing_value(
+    terrain: Terrain, cell: tuple[int, int], lateral_moves: int, c_move: float
+) -> float:
+    """V = Y(i_T, j_T) − c_move × (number of lateral actions) (§1)."""
+    return float(terrain.prior[cell] + terrain.refinement[cell]) - c_move * lateral_moves
+
+
+def run_episode(
+    policy: PolicySpec | str | Policy,
+    terrain: Terrain,
+    params: Params,
+    belief: Belief | None = None,
+) -> EpisodeRecord:
+    """Run one episode: at z = z0, …, 1 sense, decide (timed), move; then touch down.
+
+    ``policy`` is a spec (built here for this terrain) or a ready policy object. ``params``
+    must match the terrain's shape (see :meth:`Terrain.params_for`).
+    """
+    if isinstance(policy, (PolicySpec, str)):
+        spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
+        name = spec.key
+        agent = build_policy(spec, params, terrain)
+    else:
+        name = getattr(policy, "name", type(policy).__name__)
+        agent = policy
+    if terrain.shape != params.shape:
+        raise ValueError(f"terrain shape {terrain.shape} does not match params {params.shape}")
+    belief = Belief.initial(terrain, params) if belief is None else belief
+    shape = params.shape
+    cell = params.start_cell
+    path = [cell]
+    actions: list[int] = []
+    targets: list[tuple[int, int] | None] = []
+    seconds: list[float] = []
+    clock = time.perf_counter
+    for z in range(params.z0, 0, -1):
+        sense(belief, terrain, cell, z, params)
+        t0 = clock()
+        action = agent.act(belief, cell, z)
+        seconds.append(clock() - t0)
+        target = getattr(agent, "last_target", None)
+        targets.append(None if target is None else unravel(int(target), shape))
+        action = int(action)
+        if not 0 <= action < len(ACTIONS):
+            raise ValueError(f"policy {name} returned an illegal action {action}")
+        actions.append(action)
+        cell = move(cell, action, shape)
+        path.append(cell)
+    touchdown(belief, terrain, cell)
+    lateral = sum(1 for a in actions if is_lateral(a))
+    return EpisodeRecord(
+        policy=name,
+        path=tuple(path),
+        actions=tuple(actions),
+        targets=tuple(targets),
+        step_seconds=tuple(seconds),
+        landing_cell=cell,
+        landing_value=landing_value(terrain, cell, lateral, params.c_move),
+        lateral_moves=lateral,
+    )
+
+
+def step_ms(record: EpisodeRecord) -> tuple[float, float]:
+    """(mean, median) decision time of an episode in milliseconds."""
+    ms = np.asarray(record.step_seconds) * 1e3
+    return float(ms.mean()), float(np.median(ms))

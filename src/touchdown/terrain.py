@@ -1,0 +1,226 @@
+"""Terrain: prior μ_init and refinement Δ, their generators and the terrain file (SPEC §2)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from touchdown.errors import TouchdownError
+from touchdown.params import Params
+
+Array = NDArray[np.float64]
+#: A generator draws one (rows, cols) float64 map from ``rng`` for the given parameters.
+Generator = Callable[[np.random.Generator, Params], Array]
+
+PRIOR_GENERATORS: dict[str, Generator] = {}
+REFINEMENT_GENERATORS: dict[str, Generator] = {}
+
+
+def register_prior(name: str) -> Callable[[Generator], Generator]:
+    """Register a prior generator under ``name`` (decorator)."""
+
+    def decorate(fn: Generator) -> Generator:
+        PRIOR_GENERATORS[name] = fn
+        return fn
+
+    return decorate
+
+
+def register_refinement(name: str) -> Callable[[Generator], Generator]:
+    """Register a refinement generator under ``name`` (decorator)."""
+
+    def decorate(fn: Generator) -> Generator:
+        REFINEMENT_GENERATORS[name] = fn
+        return fn
+
+    return decorate
+
+
+@register_prior("smooth")
+def smooth_prior(rng: np.random.Generator, params: Params) -> Array:
+    """White noise, Gaussian-smoothed (σ = prior_smoothing, mode reflect), rescaled to
+    [prior_min, prior_max] (§2).
+    """
+    noise = rng.standard_normal(params.shape)
+    field = ndimage.gaussian_filter(noise, sigma=params.prior_smoothing, mode="reflect")
+    lo, hi = float(field.min()), float(field.max())
+    if hi == lo:
+        return np.full(params.shape, 0.5 * (params.prior_min + params.prior_max))
+    unit = (field - lo) / (hi - lo)
+    return params.prior_min + unit * (params.prior_max - params.prior_min)
+
+
+@register_refinement("gaussian")
+def gaussian_refinement(rng: np.random.Generator, params: Params) -> Array:
+    """Independent N(0, σ_noise²) per cell (§2)."""
+    return rng.normal(0.0, params.sigma_noise, size=params.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A fixed terrain: ``prior`` (μ_init) and ``refinement`` (Δ), both ``[rows, cols]``.
+
+    ``start`` and ``sigma_noise`` are what a terrain file may carry (§2); ``None`` means the
+    problem parameters decide.
+    """
+
+    prior: Array
+    refinement: Array
+    start: tuple[int, int] | None = None
+    sigma_noise: float | None = None
+
+    def __post_init__(self) -> None:
+        prior = _as_map(self.prior, "prior")
+        refinement = _as_map(self.refinement, "refinement")
+        if prior.shape != refinement.shape:
+            raise TouchdownError(
+                f"prior has shape {prior.shape} but refinement has shape {refinement.shape}"
+            )
+        object.__setattr__(self, "prior", prior)
+        object.__setattr__(self, "refinement", refinement)
+        if self.start is not None:
+            i, j = (int(v) for v in self.start)
+            if not (0 <= i < prior.shape[0] and 0 <= j < prior.shape[1]):
+                raise TouchdownError(f"start ({i}, {j}) is outside the {prior.shape} grid")
+            object.__setattr__(self, "start", (i, j))
+        if self.sigma_noise is not None:
+            s = float(self.sigma_noise)
+            if not np.isfinite(s) or s < 0:
+                raise TouchdownError(f"sigma_noise must be finite and >= 0, got {s}")
+            object.__setattr__(self, "sigma_noise", s)
+
+    @property
+    def truth(self) -> Array:
+        """The true terrain value Y = prior + refinement (§2)."""
+        return self.prior + self.refinement
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Grid shape (rows, cols)."""
+        return (int(self.prior.shape[0]), int(self.prior.shape[1]))
+
+    def params_for(self, params: Params, explicit: frozenset[str] = frozenset()) -> Params:
+        """``params`` fitted to this terrain: its grid shape, and the file's ``start`` and
+        ``sigma_noise`` unless those fields are in ``explicit`` (given on the command line, §9).
+        """
+        changes: dict[str, object] = {"rows": self.shape[0], "cols": self.shape[1]}
+        if self.start is not None and "start" not in explicit:
+            changes["start"] = self.start
+        if self.sigma_noise is not None and "sigma_noise" not in explicit:
+            changes["sigma_noise"] = self.sigma_noise
+        return params.with_(**changes)
+
+
+def _as_map(values: object, name: str) -> Array:
+    arr = np.asarray(values)
+    if arr.ndim != 2:
+        raise TouchdownError(f"{name} must be a 2-D array, got {arr.ndim}-D")
+    if arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise TouchdownError(f"{name} must not be empty, got shape {arr.shape}")
+    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise TouchdownError(f"{name} must be numeric, got dtype {arr.dtype}")
+    out = np.array(arr, dtype=np.float64)
+    if not np.all(np.isfinite(out)):
+        raise TouchdownError(f"{name} contains NaN or inf")
+    out.setflags(write=False)
+    return out
+
+
+def grid_rng(seed: int, grid: int) -> np.random.Generator:
+    """The random stream of grid number ``grid`` of a sweep with base seed ``seed`` (§2)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(grid,)))
+
+
+def make_terrain(
+    params: Params,
+    seed: int,
+    grid: int = 0,
+    prior: str = "smooth",
+    refinement: str = "gaussian",
+) -> Terrain:
+    """Draw grid ``grid`` of base seed ``seed``: prior first, then refinement (§2)."""
+    try:
+        prior_fn = PRIOR_GENERATORS[prior]
+    except KeyError:
+        raise TouchdownError(
+            f"unknown prior generator {prior!r} (known: {', '.join(sorted(PRIOR_GENERATORS))})"
+        ) from None
+    try:
+        refinement_fn = REFINEMENT_GENERATORS[refinement]
+    except KeyError:
+        known = ", ".join(sorted(REFINEMENT_GENERATORS))
+        raise TouchdownError(
+            f"unknown refinement generator {refinement!r} (known: {known})"
+        ) from None
+    rng = grid_rng(seed, grid)
+    prior_map = prior_fn(rng, params)
+    refinement_map = refinement_fn(rng, params)
+    return Terrain(prior=prior_map, refinement=refinement_map)
+
+
+def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
+    """Write a terrain file (.npz, §2) atomically: a temporary file renamed when complete."""
+    path = Path(path)
+    arrays: dict[str, NDArray[np.generic]] = {
+        "prior": terrain.prior,
+        "refinement": terrain.refinement,
+    }
+    if terrain.start is not None:
+        arrays["start"] = np.array(terrain.start, dtype=np.int64)
+    if terrain.sigma_noise is not None:
+        arrays["sigma_noise"] = np.array(terrain.sigma_noise, dtype=np.float64)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise TouchdownError(f"cannot write {path}: directory {directory} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)  # type: ignore[arg-type]
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_terrain(path: str | os.PathLike[str]) -> Terrain:
+    """Read and check a terrain file (§2); any defect raises one clear TouchdownError."""
+    path = Path(path)
+    if not path.is_file():
+        raise TouchdownError(f"terrain file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            contents = {key: data[key] for key in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise TouchdownError(f"terrain file {path} is not a readable .npz file ({exc})") from None
+    for key in ("prior", "refinement"):
+        if key not in contents:
+            raise TouchdownError(f"terrain file {path} has no {key!r} array")
+    start: tuple[int, int] | None = None
+    if "start" in contents:
+        raw = np.asarray(contents["start"])
+        if raw.shape != (2,) or not np.issubdtype(raw.dtype, np.integer):
+            raise TouchdownError(f"terrain file {path}: 'start' must be two integers")
+        start = (int(raw[0]), int(raw[1]))
+    sigma_noise: float | None = None
+    if "sigma_noise" in contents:
+        raw = np.asarray(contents["sigma_noise"])
+        if raw.size != 1 or not np.issubdtype(raw.dtype, np.number):
+            raise TouchdownError(f"terrain file {path}: 'sigma_noise' must be one number")
+        sigma_noise = float(raw.reshape(()))
+    try:
+        return Terrain(
+            prior=contents["prior"],
+            refinement=contents["refinement"],
+            start=start,
+            sigma_noise=sigma_noise,
+        )
+    except TouchdownError as exc:
+        raise TouchdownError(f"terrain file {path}: {exc}") from None

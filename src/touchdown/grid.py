@@ -34,16 +34,35 @@ def is_lateral(action: int) -> bool:
     return action != NONE
 
 
+_DI = tuple(int(d) for d in ACTION_DI)
+_DJ = tuple(int(d) for d in ACTION_DJ)
+
+
 def move(cell: tuple[int, int], action: int, shape: tuple[int, int]) -> tuple[int, int]:
     """Motion model T: one cell in the action's direction, saturated at the grid edge (§1)."""
-    i = min(max(cell[0] + int(ACTION_DI[action]), 0), shape[0] - 1)
-    j = min(max(cell[1] + int(ACTION_DJ[action]), 0), shape[1] - 1)
+    i = min(max(cell[0] + _DI[action], 0), shape[0] - 1)
+    j = min(max(cell[1] + _DJ[action], 0), shape[1] - 1)
     return (i, j)
 
 
 def footprint_radius(z: float, theta: float) -> float:
     """Footprint radius r(z) = z·tan(θ) in cells (§3)."""
     return z * math.tan(theta)
+
+
+@lru_cache(maxsize=4096)
+def _disk(z: float, theta: float) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
+    """Half-width R and the ``[2R+1, 2R+1]`` mask (bool and 0/1 float) of offsets within
+    r(z) of the centre.
+    """
+    r = footprint_radius(z, theta) + FOOTPRINT_EPS
+    half = int(math.floor(r))
+    offsets = np.arange(-half, half + 1, dtype=np.float64)
+    disk = np.sqrt(offsets[:, None] ** 2 + offsets[None, :] ** 2) <= r
+    weights = disk.astype(np.float64)
+    disk.setflags(write=False)
+    weights.setflags(write=False)
+    return half, disk, weights
 
 
 def footprint_window(
@@ -54,15 +73,24 @@ def footprint_window(
     Returns ``(rows, cols, mask)`` such that ``array[rows, cols][mask]`` are exactly the cells
     whose Euclidean distance from ``cell`` is at most r(z) (compared as ``dist <= r + 1e-9``).
     """
-    r = footprint_radius(z, theta) + FOOTPRINT_EPS
-    reach = int(math.floor(r))
+    half, disk, _ = _disk(z, theta)
     i, j = cell
-    i0, i1 = max(i - reach, 0), min(i + reach, shape[0] - 1)
-    j0, j1 = max(j - reach, 0), min(j + reach, shape[1] - 1)
-    di = np.arange(i0 - i, i1 - i + 1, dtype=np.float64)
-    dj = np.arange(j0 - j, j1 - j + 1, dtype=np.float64)
-    dist = np.sqrt(di[:, None] ** 2 + dj[None, :] ** 2)
-    return slice(i0, i1 + 1), slice(j0, j1 + 1), dist <= r
+    i0, i1 = max(i - half, 0), min(i + half + 1, shape[0])
+    j0, j1 = max(j - half, 0), min(j + half + 1, shape[1])
+    mask = disk[i0 - i + half : i1 - i + half, j0 - j + half : j1 - j + half]
+    return slice(i0, i1), slice(j0, j1), mask
+
+
+def footprint_sum(
+    values: NDArray[np.float64], cell: tuple[int, int], z: float, theta: float
+) -> float:
+    """Σ of ``values`` over the footprint F(cell, z) (§3), as one dot product on its window."""
+    half, _, weights = _disk(z, theta)
+    i, j = cell
+    i0, i1 = max(i - half, 0), min(i + half + 1, values.shape[0])
+    j0, j1 = max(j - half, 0), min(j + half + 1, values.shape[1])
+    window = weights[i0 - i + half : i1 - i + half, j0 - j + half : j1 - j + half]
+    return float(np.vdot(values[i0:i1, j0:j1], window))
 
 
 def footprint_mask(

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from touchdown.grid import (
     ACTIONS,
     NONE,
-    footprint_window,
+    footprint_sum,
     l1_distance,
     move,
     step_toward_table,
@@ -51,14 +51,15 @@ def exploration_gain(
     s_new = sigma_after(z_next, params)
     if s_new >= params.sigma_noise:
         return gains  # σ ≤ σ_noise everywhere, so nothing can be refined: every gain is zero
-    shape = belief.mu.shape
+    value = belief.sigma - s_new
+    np.maximum(value, 0.0, out=value)
+    value *= belief.mu
+    shape = (belief.mu.shape[0], belief.mu.shape[1])
     seen: dict[tuple[int, int], float] = {}
     for a in range(len(ACTIONS)):
-        nxt = move(cell, a, (shape[0], shape[1]))
+        nxt = move(cell, a, shape)
         if nxt not in seen:
-            rows, cols, inside = footprint_window(nxt, z_next, params.theta, belief.mu.shape)
-            drop = np.maximum(belief.sigma[rows, cols] - s_new, 0.0)
-            seen[nxt] = float(np.sum(drop * belief.mu[rows, cols], where=inside))
+            seen[nxt] = footprint_sum(value, nxt, z_next, params.theta)
         gains[a] = seen[nxt]
     return gains
 

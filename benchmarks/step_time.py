@@ -1,0 +1,53 @@
+"""Per-decision compute time (the paper's compute-time table, SPEC §7/§8 product (b)).
+
+Runs each heuristic policy on the same ``--episodes`` default-parameter grids (seed 0) in this
+single process and prints the mean and median wall time of a decision alone (sensing and
+motion excluded), in milliseconds. Run: ``.venv/bin/python benchmarks/step_time.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+from touchdown import Params, PolicySpec, make_terrain, run_episode  # noqa: E402
+from touchdown.policies import HEURISTIC_POLICIES  # noqa: E402
+
+
+def measure(spec: PolicySpec, params: Params, episodes: int) -> np.ndarray:
+    """All decision times (seconds) of ``episodes`` episodes, after one warm-up episode."""
+    run_episode(spec, make_terrain(params, 0, episodes), params)  # warm caches and JIT
+    times: list[float] = []
+    for grid in range(episodes):
+        record = run_episode(spec, make_terrain(params, 0, grid), params)
+        times.extend(record.step_seconds)
+    return np.asarray(times)
+
+
+def main() -> None:
+    """Print the compute-time table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--policies", default=",".join(HEURISTIC_POLICIES))
+    args = parser.parse_args()
+    params = Params()
+    print(f"# decision time, {args.episodes} episodes, default parameters, {platform.processor()}")
+    print(f"| {'policy':<28} | {'mean (ms)':>9} | {'median (ms)':>11} | {'p99 (ms)':>8} |")
+    print(f"|{'-' * 30}|{'-' * 11}|{'-' * 13}|{'-' * 10}|")
+    for text in args.policies.split(","):
+        spec = PolicySpec.parse(text)
+        ms = measure(spec, params, args.episodes) * 1e3
+        print(
+            f"| {spec.label + ' (' + spec.key + ')':<28} | {ms.mean():9.4f} | "
+            f"{np.median(ms):11.4f} | {np.percentile(ms, 99):8.4f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -39,6 +39,7 @@ class PolicySpec:
     iterations: int | None = None
     exploration_constant: float | None = None
     score: str | None = None
+    lambda_explore: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -55,6 +56,8 @@ class PolicySpec:
             )
         if self.score is not None and self.score not in SCORES:
             raise TouchdownError(f"unknown score {self.score!r} (known: {', '.join(SCORES)})")
+        if self.lambda_explore is not None and self.lambda_explore < 0:
+            raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
         if self.explore and self.name not in SCORES:
             raise TouchdownError(f"--explore applies to one-step planners, not {self.name!r}")
 
@@ -93,7 +96,7 @@ class PolicySpec:
         parts = [self.name]
         if self.explore:
             parts.append("explore")
-        for field in ("alpha", "iterations", "exploration_constant", "score"):
+        for field in ("alpha", "iterations", "exploration_constant", "score", "lambda_explore"):
             value = getattr(self, field)
             if value is not None:
                 parts.append(f"{field.replace('_', '-')}={value}")
@@ -109,6 +112,8 @@ class PolicySpec:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
+        if self.lambda_explore is not None:
+            base = f"{base} λ={self.lambda_explore:g}"
         return f"{base} expl" if self.explore else base
 
 
@@ -146,8 +151,13 @@ def policy_names() -> list[str]:
 
 
 def spec_params(spec: PolicySpec, params: Params) -> Params:
-    """The problem parameters as the policy sees them (its own α, if it has one)."""
-    return params if spec.alpha is None else params.with_(alpha=spec.alpha)
+    """The problem parameters as the policy sees them (its own α and λ_explore, if set)."""
+    changes = {
+        name: value
+        for name, value in (("alpha", spec.alpha), ("lambda_explore", spec.lambda_explore))
+        if value is not None
+    }
+    return params.with_(**changes) if changes else params
 
 
 def build_policy(spec: PolicySpec | str, params: Params, terrain: Terrain) -> Policy:

@@ -87,6 +87,9 @@ def run_episode(
         agent = policy
     if terrain.shape != params.shape:
         raise ValueError(f"terrain shape {terrain.shape} does not match params {params.shape}")
+    # From the initial belief, sensing above z_upd (w = 0) provably changes nothing: no cell
+    # has been refined yet, so μ already equals the prior and σ already equals σ_noise.
+    fresh = belief is None
     belief = Belief.initial(terrain, params) if belief is None else belief
     shape = params.shape
     cell = params.start_cell
@@ -96,7 +99,8 @@ def run_episode(
     seconds: list[float] = []
     clock = time.perf_counter
     for z in range(params.z0, 0, -1):
-        sense(belief, terrain, cell, z, params)
+        if not (fresh and z > params.z_upd):
+            sense(belief, terrain, cell, z, params)
         t0 = clock()
         action = agent.act(belief, cell, z)
         seconds.append(clock() - t0)

@@ -1,0 +1,205 @@
+"""Experiment files (TOML) and the presets shipped with the package (SPEC §8).
+
+An experiment is a list of studies. A study runs a set of policies on the same grids of
+every regime (k, σ_noise) it lists::
+
+    name = "quick"
+    [params]                 # optional: any touchdown.Params field
+    z0 = 30
+    [[study]]
+    name = "primary"
+    seed = 0                 # base seed of the grids (SPEC §2)
+    grids = 200
+    k = [15]
+    sigma_noise = [5.0]
+    policies = ["mean", "cvar:explore:alpha=0.25", "mcts-oracle"]
+
+Every defect (unknown key, value out of range, unknown policy) is one TouchdownError line.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from touchdown.errors import TouchdownError
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+
+PRESETS = ("quick", "paper")
+_STUDY_KEYS = {"name", "seed", "grids", "k", "sigma_noise", "policies", "block", "role"}
+_TOP_KEYS = {"name", "description", "params", "study"}
+#: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
+ROLES = ("eval", "tuning")
+
+
+@dataclass(frozen=True)
+class Study:
+    """Policies × regimes × grids, all policies on the same grids.
+
+    Attributes:
+        name: Unique name; shard files start with it.
+        seed: Base seed of its grids.
+        grids: Number of grids per regime (grid numbers 0 … grids − 1).
+        k: Schedule sharpness values.
+        sigma_noise: σ_noise values.
+        policies: Policy specs (text form of :class:`touchdown.PolicySpec`).
+        block: Grids per task (and per shard).
+        role: ``eval`` or ``tuning``.
+    """
+
+    name: str
+    seed: int
+    grids: int
+    k: tuple[float, ...]
+    sigma_noise: tuple[float, ...]
+    policies: tuple[PolicySpec, ...]
+    block: int = 50
+    role: str = "eval"
+
+    @property
+    def regimes(self) -> list[tuple[float, float]]:
+        """Every (k, σ_noise) pair, k-major."""
+        return [(k, s) for k in self.k for s in self.sigma_noise]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A named set of studies sharing one base parameter set."""
+
+    name: str
+    params: Params
+    studies: tuple[Study, ...]
+    description: str = ""
+
+    def with_grids(self, grids: int) -> Experiment:
+        """Every study cut (or grown) to ``grids`` grids per regime."""
+        studies = tuple(
+            Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)})
+            for s in self.studies
+        )
+        return Experiment(self.name, self.params, studies, self.description)
+
+
+def _as_dict(study: Study) -> dict[str, Any]:
+    return {f.name: getattr(study, f.name) for f in fields(study)}
+
+
+def _numbers(value: Any, where: str, key: str) -> tuple[float, ...]:
+    items = value if isinstance(value, list) else [value]
+    out = []
+    for item in items:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise TouchdownError(f"{where}: {key} must be numbers, got {item!r}")
+        out.append(float(item))
+    if not out:
+        raise TouchdownError(f"{where}: {key} must not be empty")
+    return tuple(out)
+
+
+def _int(value: Any, where: str, key: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TouchdownError(f"{where}: {key} must be an integer, got {value!r}")
+    if value < minimum:
+        raise TouchdownError(f"{where}: {key} must be >= {minimum}, got {value}")
+    return value
+
+
+def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
+    """Validate a parsed TOML document into an :class:`Experiment`."""
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise TouchdownError(f"{source}: unknown key {sorted(unknown)[0]!r}")
+    param_fields = {f.name for f in fields(Params)}
+    raw_params = data.get("params", {})
+    if not isinstance(raw_params, dict):
+        raise TouchdownError(f"{source}: [params] must be a table")
+    for key in raw_params:
+        if key not in param_fields or key in ("k", "sigma_noise"):
+            raise TouchdownError(f"{source}: unknown key {key!r} in [params]")
+    if "start" in raw_params:
+        raw_params = {**raw_params, "start": tuple(raw_params["start"])}
+    try:
+        params = Params(**raw_params)
+    except TypeError as exc:
+        raise TouchdownError(f"{source}: bad [params] ({exc})") from None
+    except TouchdownError as exc:
+        raise TouchdownError(f"{source}: [params] {exc}") from None
+    raw_studies = data.get("study", [])
+    if not isinstance(raw_studies, list) or not raw_studies:
+        raise TouchdownError(f"{source}: needs at least one [[study]]")
+    studies: list[Study] = []
+    for number, raw in enumerate(raw_studies):
+        where = f"{source}: study {raw.get('name', number)!r}"
+        unknown = set(raw) - _STUDY_KEYS
+        if unknown:
+            raise TouchdownError(f"{where}: unknown key {sorted(unknown)[0]!r}")
+        for key in ("name", "policies"):
+            if key not in raw:
+                raise TouchdownError(f"{where}: missing key {key!r}")
+        name = str(raw["name"])
+        if not name.replace("-", "").replace("_", "").isalnum():
+            raise TouchdownError(f"{where}: name must be letters, digits, '-' or '_'")
+        if any(s.name == name for s in studies):
+            raise TouchdownError(f"{where}: duplicate study name")
+        k = _numbers(raw.get("k", params.k), where, "k")
+        sigma = _numbers(raw.get("sigma_noise", params.sigma_noise), where, "sigma_noise")
+        for value in k:
+            if value < 0:
+                raise TouchdownError(f"{where}: k must be >= 0, got {value:g}")
+        for value in sigma:
+            if value < 0:
+                raise TouchdownError(f"{where}: sigma_noise must be >= 0, got {value:g}")
+        if not isinstance(raw["policies"], list) or not raw["policies"]:
+            raise TouchdownError(f"{where}: policies must be a non-empty list")
+        try:
+            policies = tuple(PolicySpec.parse(str(p)) for p in raw["policies"])
+        except TouchdownError as exc:
+            raise TouchdownError(f"{where}: {exc}") from None
+        if len({p.key for p in policies}) != len(policies):
+            raise TouchdownError(f"{where}: a policy is listed twice")
+        role = raw.get("role", "eval")
+        if role not in ROLES:
+            raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
+        grids = _int(raw.get("grids", 200), where, "grids", 1)
+        studies.append(
+            Study(
+                name=name,
+                seed=_int(raw.get("seed", 0), where, "seed", 0),
+                grids=grids,
+                k=k,
+                sigma_noise=sigma,
+                policies=policies,
+                block=min(_int(raw.get("block", 50), where, "block", 1), grids),
+                role=role,
+            )
+        )
+    return Experiment(
+        name=str(data.get("name", source)),
+        params=params,
+        studies=tuple(studies),
+        description=str(data.get("description", "")),
+    )
+
+
+def load_experiment(source: str | Path) -> Experiment:
+    """An experiment from a preset name (``quick``, ``paper``) or a TOML file path."""
+    if str(source) in PRESETS:
+        text = resources.files("touchdown.presets").joinpath(f"{source}.toml").read_text()
+        label = f"preset {source}"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise TouchdownError(
+                f"experiment {source} is neither a preset ({', '.join(PRESETS)}) nor a file"
+            )
+        text = path.read_text()
+        label = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise TouchdownError(f"{label}: not valid TOML ({exc})") from None
+    return parse_experiment(data, label)

@@ -1,0 +1,288 @@
+"""The experiment runner: tasks of (study, regime, block of grids), executors, shards.
+
+Each task runs every policy of its study on the same block of grids of one regime, through
+the one sweep function :func:`touchdown.sweep.episode_rows`, and its rows become one Parquet
+shard ``OUT/episodes/<study>__k<k>__s<sigma>__g<first>-<last>.parquet``. The parent process
+is the only writer: a shard is written to a temporary name and renamed when complete, so an
+interrupted run keeps every finished shard and ``resume`` skips them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from touchdown.errors import TouchdownError
+from touchdown.experiments.config import Experiment, Study
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+from touchdown.sweep import EPISODE_COLUMNS, episode_rows
+
+EXECUTORS = ("serial", "processes", "dask")
+#: Columns that are measurements of wall time, so they differ between runs.
+TIMING_COLUMNS = ("step_ms_mean", "step_ms_median")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of work: every policy of ``study`` on grids [first, last) of one regime."""
+
+    study: str
+    role: str
+    params: Params
+    seed: int
+    first: int
+    last: int
+    policies: tuple[PolicySpec, ...]
+
+    @property
+    def shard_name(self) -> str:
+        """The shard file's name (unique per task)."""
+        return (
+            f"{self.study}__k{self.params.k:g}__s{self.params.sigma_noise:g}"
+            f"__g{self.first:05d}-{self.last - 1:05d}.parquet"
+        )
+
+    @property
+    def episodes(self) -> int:
+        """How many episodes the task runs."""
+        return (self.last - self.first) * len(self.policies)
+
+
+def plan_tasks(experiment: Experiment) -> list[Task]:
+    """Every task of the experiment, in a fixed order."""
+    tasks = []
+    for study in experiment.studies:
+        for k, sigma in study.regimes:
+            params = experiment.params.with_(k=k, sigma_noise=sigma)
+            for first in range(0, study.grids, study.block):
+                last = min(first + study.block, study.grids)
+                tasks.append(
+                    Task(study.name, study.role, params, study.seed, first, last, study.policies)
+                )
+    return tasks
+
+
+def run_task(task: Task) -> pd.DataFrame:
+    """Run one task: its rows as a DataFrame with the study columns in front."""
+    rows = episode_rows(task.params, task.policies, task.seed, range(task.first, task.last))
+    frame = pd.DataFrame(rows, columns=list(EPISODE_COLUMNS))
+    frame.insert(0, "study", task.study)
+    frame.insert(1, "role", task.role)
+    frame.insert(2, "seed", task.seed)
+    frame["policy_order"] = frame["policy"].map({p.key: n for n, p in enumerate(task.policies)})
+    return frame
+
+
+def write_shard(frame: pd.DataFrame, path: Path) -> None:
+    """Write a shard atomically: a temporary file renamed when complete."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        frame.to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
+    for task in tasks:
+        yield task, run_task(task)
+
+
+def _processes(
+    tasks: list[Task], workers: int, address: str | None
+) -> Iterator[tuple[Task, Any]]:
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        pending: dict[Future[pd.DataFrame], Task] = {}
+        queue = iter(tasks)
+        for task in queue:
+            pending[pool.submit(run_task, task)] = task
+            if len(pending) >= 2 * workers:
+                break
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                task = pending.pop(future)
+                yield task, future.result()
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending[pool.submit(run_task, nxt)] = nxt
+
+
+def _dask(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise TouchdownError(
+            "the dask executor needs the 'distributed' extra: pip install 'touchdown[distributed]'"
+        ) from None
+    cluster = None
+    if address is None:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout=30)
+        except OSError as exc:
+            raise TouchdownError(f"cannot reach the Dask scheduler at {address} ({exc})") from None
+    try:
+        futures = {client.submit(run_task, task, pure=False): task for task in tasks}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+_EXECUTORS: dict[str, Callable[[list[Task], int, str | None], Iterator[tuple[Task, Any]]]] = {
+    "serial": _serial,
+    "processes": _processes,
+    "dask": _dask,
+}
+
+
+def estimate_seconds(tasks: list[Task], workers: int) -> float:
+    """Estimated wall time of ``tasks``: each distinct policy is timed on one warm grid."""
+    cost: dict[str, float] = {}
+    total = 0.0
+    for task in tasks:
+        for spec in task.policies:
+            key = spec.key
+            if key not in cost:
+                probe = Task(task.study, task.role, task.params, task.seed, 0, 1, (spec,))
+                run_task(probe)  # warm caches and compiled code
+                t0 = time.perf_counter()
+                run_task(probe)
+                cost[key] = time.perf_counter() - t0
+            total += cost[key] * (task.last - task.first)
+    return total / max(1, workers)
+
+
+def run_experiment(
+    experiment: Experiment,
+    out: str | Path,
+    executor: str = "processes",
+    workers: int | None = None,
+    resume: bool = False,
+    address: str | None = None,
+    progress: bool = True,
+    on_shard: Callable[[Task], None] | None = None,
+) -> Path:
+    """Run every task not yet stored under ``OUT/episodes`` and return that folder.
+
+    Without ``resume``, an ``OUT`` that already holds shards is refused (nothing is
+    overwritten); with it, finished shards are skipped.
+    """
+    if executor not in EXECUTORS:
+        raise TouchdownError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise TouchdownError(f"workers must be >= 1, got {workers}")
+    out = Path(out)
+    episodes_dir = out / "episodes"
+    existing = {p.name for p in episodes_dir.glob("*.parquet")} if episodes_dir.is_dir() else set()
+    if existing and not resume:
+        raise TouchdownError(f"{out} already holds results; use --resume to continue it")
+    manifest = _manifest(experiment)
+    if resume and (out / "experiment.json").is_file():
+        stored = json.loads((out / "experiment.json").read_text())
+        if stored != json.loads(json.dumps(manifest, default=str)):
+            raise TouchdownError(
+                f"{out} holds a different experiment ({stored.get('name')!r}); resume refused"
+            )
+    episodes_dir.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".experiment.json.tmp"
+    tmp.write_text(json.dumps(manifest, indent=2, default=str))
+    os.replace(tmp, out / "experiment.json")
+    tasks = [t for t in plan_tasks(experiment) if t.shard_name not in existing]
+    total = sum(t.episodes for t in tasks)
+    if not tasks:
+        return episodes_dir
+    stream = _EXECUTORS[executor](tasks, workers, address)
+    for task, frame in _with_progress(stream, tasks, total, progress):
+        write_shard(frame, episodes_dir / task.shard_name)
+        if on_shard is not None:
+            on_shard(task)
+    return episodes_dir
+
+
+def _with_progress(
+    stream: Iterable[tuple[Task, Any]], tasks: list[Task], total: int, show: bool
+) -> Iterator[tuple[Task, Any]]:
+    if not show:
+        yield from stream
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("episodes"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=False) as bar:
+        job = bar.add_task("episodes", total=total)
+        for task, frame in stream:
+            yield task, frame
+            bar.advance(job, task.episodes)
+
+
+def _manifest(experiment: Experiment) -> dict[str, Any]:
+    return {
+        "name": experiment.name,
+        "description": experiment.description,
+        "params": experiment.params.to_dict(),
+        "studies": [
+            {
+                "name": s.name,
+                "role": s.role,
+                "seed": s.seed,
+                "grids": s.grids,
+                "k": list(s.k),
+                "sigma_noise": list(s.sigma_noise),
+                "policies": [p.key for p in s.policies],
+            }
+            for s in experiment.studies
+        ],
+    }
+
+
+def load_episodes(out: str | Path) -> pd.DataFrame:
+    """Every stored episode row under ``OUT/episodes``, in a canonical order."""
+    episodes_dir = Path(out) / "episodes"
+    shards = sorted(episodes_dir.glob("*.parquet")) if episodes_dir.is_dir() else []
+    if not shards:
+        raise TouchdownError(f"{out} holds no episode shards (run an experiment into it first)")
+    frame = pd.concat([pd.read_parquet(p) for p in shards], ignore_index=True)
+    return frame.sort_values(
+        ["study", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
+    ).reset_index(drop=True)
+
+
+def study_of(experiment: Experiment, name: str) -> Study:
+    """The study called ``name``."""
+    for study in experiment.studies:
+        if study.name == name:
+            return study
+    raise TouchdownError(f"no study {name!r}")

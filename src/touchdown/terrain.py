@@ -195,6 +195,8 @@ def load_terrain(path: str | os.PathLike[str]) -> Terrain:
     path = Path(path)
     if not path.is_file():
         raise TouchdownError(f"terrain file {path} does not exist")
+    if not zipfile.is_zipfile(path):  # np.load would read a .npy or a pickle as something else
+        raise TouchdownError(f"terrain file {path} is not a readable .npz file (not a zip archive)")
     try:
         with np.load(path, allow_pickle=False) as data:
             contents = {key: data[key] for key in data.files}

@@ -1,5 +1,8 @@
 """touchdown: risk-averse landing-site selection under altitude-limited information."""
 
+from typing import Any
+
+from touchdown.env import SiteSelectionEnv
 from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS
 from touchdown.metrics import Summary, certainty_equivalent, summarize
@@ -20,6 +23,19 @@ from touchdown.terrain import (
 
 __version__ = "0.1.0"
 
+#: Drawing functions of :mod:`touchdown.render`, imported on first use (matplotlib is slow
+#: to import and most runs draw nothing).
+_RENDER_EXPORTS = ("frame_rgb", "replay_beliefs", "save_episode_picture", "summary_figure")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _RENDER_EXPORTS:
+        from touchdown import render
+
+        return getattr(render, name)
+    raise AttributeError(f"module 'touchdown' has no attribute {name!r}")
+
+
 __all__ = [
     "ACTIONS",
     "Belief",
@@ -30,11 +46,13 @@ __all__ = [
     "Policy",
     "PolicySpec",
     "SCORES",
+    "SiteSelectionEnv",
     "Summary",
     "Terrain",
     "TouchdownError",
     "build_policy",
     "certainty_equivalent",
+    "frame_rgb",
     "get_score",
     "load_terrain",
     "make_terrain",
@@ -44,9 +62,12 @@ __all__ = [
     "register_prior",
     "register_refinement",
     "register_score",
+    "replay_beliefs",
     "run_episode",
+    "save_episode_picture",
     "save_terrain",
     "schedule",
     "sense",
     "summarize",
+    "summary_figure",
 ]

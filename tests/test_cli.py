@@ -1,0 +1,208 @@
+"""The command-line contract of SPEC §9, in-process and through the installed script."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from touchdown.cli import main
+from touchdown.params import Params
+from touchdown.simulate import run_episode
+from touchdown.terrain import load_terrain
+
+SCRIPT = Path(sys.executable).parent / "touchdown"
+SMALL = ["--rows", "9", "--cols", "11", "--z0", "8"]
+FIELDS = {
+    "policy",
+    "landing_cell",
+    "landing_value",
+    "lateral_moves",
+    "actions",
+    "path",
+    "step_seconds",
+}
+
+
+def run(capsys, *args):
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def terrain_file(tmp_path, capsys):
+    path = tmp_path / "t.npz"
+    code, out, err = run(
+        capsys, "terrain", "--seed", 3, "--out", path, *SMALL, "--sigma-noise", 2.0, "--start", 2, 3
+    )
+    assert code == 0, err
+    assert path.is_file() and err == ""
+    return path
+
+
+def episode_json(capsys, path, *args):
+    code, out, err = run(capsys, "episode", "--terrain", path, "--json", *args)
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert len(lines) == 1
+    return json.loads(lines[0])
+
+
+@pytest.mark.parametrize("policy", ["mean", "cvar", "entropic-max", "oracle-exact"])
+def test_episode_json_fields(capsys, terrain_file, policy):
+    rec = episode_json(capsys, terrain_file, "--policy", policy, "--z0", 8)
+    assert FIELDS <= set(rec)
+    assert rec["policy"].split(":")[0] == policy
+    assert len(rec["path"]) == 9 and len(rec["step_seconds"]) == 8 and len(rec["actions"]) == 8
+    assert rec["path"][0] == [2, 3]  # the file's start
+    assert rec["path"][-1] == rec["landing_cell"]
+    assert set(rec["actions"]) <= {"up", "down", "left", "right", "none"}
+    assert rec["lateral_moves"] == sum(a != "none" for a in rec["actions"])
+    land = load_terrain(terrain_file)
+    y = land.prior + land.refinement
+    i, j = rec["landing_cell"]
+    assert rec["landing_value"] == pytest.approx(y[i, j] - 0.01 * rec["lateral_moves"])
+
+
+def test_episode_matches_the_library(capsys, terrain_file):
+    rec = episode_json(
+        capsys, terrain_file, "--policy", "cvar", "--alpha", 0.25, "--explore", "--z0", 8
+    )
+    land = load_terrain(terrain_file)
+    params = land.params_for(Params(z0=8, alpha=0.25))
+    lib = run_episode("cvar:explore:alpha=0.25", land, params)
+    assert rec["actions"] == lib.action_names
+    assert rec["landing_value"] == lib.landing_value
+
+
+def test_command_line_overrides_the_files_start_and_sigma_noise(capsys, terrain_file):
+    rec = episode_json(capsys, terrain_file, "--policy", "mean", "--z0", 8, "--start", 7, 1)
+    assert rec["path"][0] == [7, 1]
+    land = load_terrain(terrain_file)
+    assert land.sigma_noise == 2.0 and land.start == (2, 3)
+    for sigma in (0.3, 4.0):
+        rec = episode_json(
+            capsys, terrain_file, "--policy", "entropic-cell", "--z0", 8, "--sigma-noise", sigma
+        )
+        lib = run_episode(
+            "entropic-cell",
+            land,
+            land.params_for(Params(z0=8, sigma_noise=sigma), frozenset({"sigma_noise"})),
+        )
+        assert rec["actions"] == lib.action_names
+    from_file = run_episode("entropic-cell", land, land.params_for(Params(z0=8)))
+    assert from_file.action_names != lib.action_names  # σ_noise 4 really changed the episode
+
+
+def test_terrain_command_writes_what_make_terrain_draws(tmp_path, capsys):
+    from touchdown.terrain import make_terrain
+
+    path = tmp_path / "a.npz"
+    code, _, err = run(capsys, "terrain", "--seed", 5, "--grid", 2, "--out", path, *SMALL)
+    assert code == 0, err
+    t = load_terrain(path)
+    ref = make_terrain(Params(rows=9, cols=11, z0=8), 5, 2)
+    np.testing.assert_array_equal(t.prior, ref.prior)
+    np.testing.assert_array_equal(t.refinement, ref.refinement)
+    assert t.start is None
+
+
+def _bad_cases(tmp_path, terrain_file):
+    malformed = tmp_path / "malformed.npz"
+    malformed.write_bytes(b"not a zip")
+    nokey = tmp_path / "nokey.npz"
+    np.savez(nokey, prior=np.zeros((3, 3)))
+    return {
+        "missing file": (
+            ["episode", "--terrain", tmp_path / "absent.npz", "--policy", "mean"],
+            "absent.npz",
+        ),
+        "malformed file": (["episode", "--terrain", malformed, "--policy", "mean"], "npz"),
+        "file without refinement": (
+            ["episode", "--terrain", nokey, "--policy", "mean"],
+            "refinement",
+        ),
+        "unknown policy": (["episode", "--terrain", terrain_file, "--policy", "nope"], "nope"),
+        "alpha out of range": (
+            ["episode", "--terrain", terrain_file, "--policy", "cvar", "--alpha", 1.5],
+            "alpha",
+        ),
+        "alpha zero": (
+            ["episode", "--terrain", terrain_file, "--policy", "cvar", "--alpha", 0],
+            "alpha",
+        ),
+        "start outside grid": (
+            ["episode", "--terrain", terrain_file, "--policy", "mean", "--start", 9, 0],
+            "start",
+        ),
+        "terrain start outside grid": (
+            ["terrain", "--seed", 1, "--out", tmp_path / "x.npz", *SMALL, "--start", 0, 11],
+            "start",
+        ),
+    }
+
+
+CASES = [
+    "missing file",
+    "malformed file",
+    "file without refinement",
+    "unknown policy",
+    "alpha out of range",
+    "alpha zero",
+    "start outside grid",
+    "terrain start outside grid",
+]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_input_is_one_stderr_line_and_nothing_written(tmp_path, capsys, terrain_file, case):
+    args, word = _bad_cases(tmp_path, terrain_file)[case]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, out, err = run(capsys, *args)
+    assert code != 0
+    assert out == ""
+    lines = err.strip("\n").split("\n")
+    assert len(lines) == 1 and lines[0], err
+    assert word in lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_installed_script(tmp_path):
+    path = tmp_path / "s.npz"
+    done = subprocess.run(
+        [SCRIPT, "terrain", "--seed", "0", "--out", path, *SMALL],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    done = subprocess.run(
+        [SCRIPT, "episode", "--terrain", path, "--policy", "mean", "--json", "--z0", "8"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    rec = json.loads(done.stdout)
+    assert FIELDS <= set(rec)
+    assert len(rec["path"]) == 9 and len(rec["step_seconds"]) == 8
+    assert rec["path"][0] == [4, 5]
+
+
+def test_installed_script_bad_input(tmp_path):
+    done = subprocess.run(
+        [SCRIPT, "episode", "--terrain", tmp_path / "absent.npz", "--policy", "mean"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode != 0
+    assert done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1
+    assert "absent.npz" in done.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -20,7 +20,9 @@ def is_reference(policy: str) -> bool:
     return policy.split(":")[0] in REFERENCE_POLICIES
 
 
-def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
+def primary_figure(
+    table: pd.DataFrame, path: str | Path, title: str, fmt: str | None = None
+) -> None:
     """Mean, P1 and CE per policy with 95 % bootstrap intervals (SPEC §8 product (a)).
 
     ``table`` is a :func:`touchdown.sweep.summary_table`. Written as PNG (and PDF when
@@ -37,6 +39,9 @@ def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(14, 0.42 * len(labels) + 1.8), sharey=True)
     for ax, (col, lo, hi, name) in zip(axes, metrics, strict=True):
         values = table[col].to_numpy()
+        lo_all = min(0.0, float(np.min(table[lo])))
+        hi_all = float(np.max(table[hi]))
+        ax.set_xlim(lo_all, hi_all + 0.15 * (hi_all - lo_all))
         err = np.vstack([values - table[lo].to_numpy(), table[hi].to_numpy() - values])
         for yi, policy, value, e_lo, e_hi in zip(
             y, table["policy"], values, err[0], err[1], strict=True
@@ -53,7 +58,7 @@ def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
             )
             ax.errorbar(value, yi, xerr=[[e_lo], [e_hi]], color="black", capsize=3, lw=1)
             ax.text(
-                value + e_hi + 0.01 * np.ptp(ax.get_xlim()),
+                max(value, 0.0) + e_hi + 0.01 * (hi_all - lo_all),
                 yi,
                 f"{value:.2f}",
                 va="center",
@@ -65,9 +70,6 @@ def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
         ax.set_title(name)
         ax.set_xlabel("landing value (higher is better)")
         ax.grid(axis="x", alpha=0.3)
-        lo_all = min(0.0, float(np.min(table[lo])))
-        hi_all = float(np.max(table[hi]))
-        ax.set_xlim(lo_all, hi_all + 0.15 * (hi_all - lo_all))
     axes[0].set_yticks(y, labels)
     handles = [
         plt.Rectangle((0, 0), 1, 1, color="tab:blue"),
@@ -89,6 +91,5 @@ def primary_figure(table: pd.DataFrame, path: str | Path, title: str) -> None:
     )
     fig.suptitle(title)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    path = Path(path)
-    fig.savefig(path, dpi=130)
+    fig.savefig(Path(path), dpi=130, format=fmt)
     plt.close(fig)

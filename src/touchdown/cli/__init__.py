@@ -37,7 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-from touchdown.cli import run as _run  # noqa: E402,F401  (registers terrain/episode/compare)
+from touchdown.cli import experiments as _experiments  # noqa: E402,F401  (run/report/reproduce)
+from touchdown.cli import run as _run  # noqa: E402,F401  (terrain/episode/compare)
+from touchdown.cli import show as _show  # noqa: E402,F401  (registers show)
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -1,0 +1,123 @@
+"""``touchdown run``, ``report`` and ``reproduce`` (SPEC §8)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import click
+
+from touchdown.cli import cli
+from touchdown.errors import TouchdownError
+from touchdown.experiments.config import PRESETS, Experiment, load_experiment
+from touchdown.experiments.runner import EXECUTORS, estimate_seconds, plan_tasks, run_experiment
+
+_executor = click.option(
+    "--executor",
+    type=click.Choice(EXECUTORS),
+    default="processes",
+    show_default=True,
+    help="serial, processes (all cores), or dask (dask.distributed).",
+)
+_workers = click.option(
+    "--workers", type=click.IntRange(min=1), help="Worker processes [all cores]."
+)
+_resume = click.option("--resume", is_flag=True, help="Skip shards already finished in OUT.")
+_address = click.option(
+    "--address", help="Dask scheduler to join, e.g. tcp://host:8786 [start a local cluster]."
+)
+_grids = click.option(
+    "--grids", type=click.IntRange(min=1), help="Grids per regime for every study."
+)
+_out = click.option(
+    "--out", type=click.Path(file_okay=False), required=True, help="Output folder OUT."
+)
+
+
+def _run(
+    experiment: Experiment,
+    out: str,
+    executor: str,
+    workers: int | None,
+    resume: bool,
+    address: str | None,
+    estimate: bool,
+) -> None:
+    if address is not None and executor != "dask":
+        raise TouchdownError("--address needs --executor dask")
+    n_workers = workers or os.cpu_count() or 1
+    tasks = plan_tasks(experiment)
+    episodes = sum(t.episodes for t in tasks)
+    click.echo(
+        f"{experiment.name}: {len(experiment.studies)} studies, {len(tasks)} tasks, "
+        f"{episodes} episodes, {n_workers} workers ({executor})",
+        err=True,
+    )
+    if estimate:
+        seconds = estimate_seconds(tasks, n_workers)
+        click.echo(f"estimated time: {seconds / 60:.1f} min", err=True)
+    run_experiment(
+        experiment, out, executor=executor, workers=n_workers, resume=resume, address=address
+    )
+
+
+@cli.command()
+@click.argument("experiment")
+@_out
+@_grids
+@_executor
+@_workers
+@_resume
+@_address
+def run(
+    experiment: str,
+    out: str,
+    grids: int | None,
+    executor: str,
+    workers: int | None,
+    resume: bool,
+    address: str | None,
+) -> None:
+    """Run EXPERIMENT (a preset name or a TOML file) into OUT/episodes."""
+    spec = load_experiment(experiment)
+    _run(spec.with_grids(grids) if grids else spec, out, executor, workers, resume, address, True)
+
+
+@cli.command()
+@click.argument("out", type=click.Path(file_okay=False))
+def report(out: str) -> None:
+    """Write OUT/REPORT.md with figures and tables from the stored rows only."""
+    from touchdown.experiments.report import write_report
+
+    if not Path(out).is_dir():
+        raise TouchdownError(f"{out} is not a folder of results")
+    click.echo(f"wrote {write_report(out)}")
+
+
+@cli.command()
+@click.option(
+    "--preset", type=click.Choice(PRESETS), default="quick", show_default=True,
+    help="Which preset to reproduce.",
+)
+@_out
+@_grids
+@_executor
+@_workers
+@_resume
+@_address
+def reproduce(
+    preset: str,
+    out: str,
+    grids: int | None,
+    executor: str,
+    workers: int | None,
+    resume: bool,
+    address: str | None,
+) -> None:
+    """Run a preset and write its report: the paper's figures and tables in one command."""
+    from touchdown.experiments.report import write_report
+
+    spec = load_experiment(preset)
+    _run(spec.with_grids(grids) if grids else spec, out, executor, workers, resume, address, True)
+    path = write_report(out)
+    click.echo(f"wrote {path}")

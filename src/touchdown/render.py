@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -44,6 +45,9 @@ REACH_COLOUR = "orange"
 ORACLE_COLOUR = "red"
 
 Cell = tuple[int, int]
+
+#: A dark outline so the white path reads on bright and dark cells (and in the legend).
+OUTLINE = [patheffects.Stroke(linewidth=3.2, foreground="black"), patheffects.Normal()]
 
 
 def replay_beliefs(record: EpisodeRecord, terrain: Terrain, params: Params) -> list[Belief]:
@@ -83,8 +87,8 @@ def _draw_path(ax: Axes, path: Sequence[Cell]) -> None:
     """The path so far (white line), its start (square) and the current cell (circle)."""
     ii = [c[0] for c in path]
     jj = [c[1] for c in path]
-    ax.plot(jj, ii, color=PATH_COLOUR, lw=1.6, alpha=0.9)
-    ax.plot(jj[0], ii[0], "s", ms=7, mfc="none", mec=PATH_COLOUR, mew=1.5)
+    ax.plot(jj, ii, color=PATH_COLOUR, lw=1.6, path_effects=OUTLINE)
+    ax.plot(jj[0], ii[0], "s", ms=8, mfc="none", mec=PATH_COLOUR, mew=1.5, path_effects=OUTLINE)
     ax.plot(jj[-1], ii[-1], "o", ms=7, mfc=PATH_COLOUR, mec="black", mew=1.0)
 
 
@@ -105,8 +109,17 @@ def _draw_target(ax: Axes, target: Cell | None) -> None:
 
 def _legend_handles(reveal: bool) -> list[Line2D | Patch]:
     handles: list[Line2D | Patch] = [
-        Line2D([], [], color=PATH_COLOUR, lw=1.6, marker="o", mfc=PATH_COLOUR, mec="black"),
-        Line2D([], [], ls="none", marker="s", mfc="none", mec="0.3"),
+        Line2D(
+            [],
+            [],
+            color=PATH_COLOUR,
+            lw=1.6,
+            marker="o",
+            mfc=PATH_COLOUR,
+            mec="black",
+            path_effects=OUTLINE,
+        ),
+        Line2D([], [], ls="none", marker="s", mfc="none", mec=PATH_COLOUR, path_effects=OUTLINE),
         Line2D([], [], ls="none", marker="*", ms=12, mfc=TARGET_COLOUR, mec="black"),
         Patch(fill=False, ec=FOOTPRINT_COLOUR, lw=1.6),
         Patch(fill=False, ec=REACH_COLOUR, lw=1.3, ls="--"),

@@ -140,6 +140,15 @@ def _bad_cases(tmp_path, terrain_file):
             ["episode", "--terrain", terrain_file, "--policy", "mean", "--start", 9, 0],
             "start",
         ),
+        "policy missing": (["episode", "--terrain", terrain_file], "--policy"),
+        "alpha not a number": (
+            ["episode", "--terrain", terrain_file, "--policy", "cvar", "--alpha", "abc"],
+            "alpha",
+        ),
+        "bad policy option": (
+            ["episode", "--terrain", terrain_file, "--policy", "cvar:bogus=1"],
+            "bogus",
+        ),
         "terrain start outside grid": (
             ["terrain", "--seed", 1, "--out", tmp_path / "x.npz", *SMALL, "--start", 0, 11],
             "start",
@@ -155,6 +164,9 @@ CASES = [
     "alpha out of range",
     "alpha zero",
     "start outside grid",
+    "policy missing",
+    "alpha not a number",
+    "bad policy option",
     "terrain start outside grid",
 ]
 

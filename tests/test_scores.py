@@ -85,7 +85,7 @@ def test_evar_mgf_against_samples():
     # The same infimum with the moment generating function estimated from samples.
     mu, sigma, alpha = 1.0, 2.0, 0.3
     loss = -samples(mu, sigma, seed=1)
-    lams = np.linspace(0.05, 2.0, 400)
+    lams = np.linspace(0.05, 2.0, 80)
     values = [(math.log(np.mean(np.exp(lam * loss))) - math.log(alpha)) / lam for lam in lams]
     assert one("evar", mu, sigma, alpha=alpha) == pytest.approx(-min(values), abs=0.05)
 

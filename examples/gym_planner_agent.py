@@ -1,0 +1,50 @@
+"""Touchdown planners as Gymnasium agents, evaluated on the same grids as a random agent.
+
+Each observation is the belief after sensing (SPEC §3), so a planner built by
+touchdown.build_policy acts on it exactly as in the native runner.
+
+Run: python examples/gym_planner_agent.py
+"""
+
+import gymnasium
+import numpy as np
+
+import touchdown
+from touchdown.env import belief_of
+
+SETTINGS = {"rows": 20, "cols": 20, "z0": 20, "z_upd": 14, "k": 4.0}
+GRIDS = 8
+
+
+def evaluate(policy_name):
+    """Landing values of one policy on grids 0..GRIDS-1 of base seed 7, through the env."""
+    env = gymnasium.make("touchdown/SiteSelection-v0", **SETTINGS)
+    rng = np.random.default_rng(0)
+    values = []
+    obs, _ = env.reset(seed=7)
+    for _ in range(GRIDS):
+        base = env.unwrapped
+        agent = None
+        if policy_name != "random":  # oracle-exact reads the terrain, the others the belief
+            agent = touchdown.build_policy(policy_name, base.episode_params, base.terrain)
+        done = False
+        while not done:
+            belief, cell, z = belief_of(obs)
+            action = int(rng.integers(5)) if agent is None else agent.act(belief, cell, z)
+            obs, reward, done, _, info = env.step(action)
+        values.append(info["landing_value"])
+        obs, _ = env.reset()
+    env.close()
+    return values
+
+
+print(f"{'policy':<24} {'mean v':>8} {'P1':>8} {'CE(0.5)':>8}")
+results = {}
+for name in ("random", "mean", "cvar:explore:alpha=0.25", "oracle-exact"):
+    results[name] = evaluate(name)
+    s = touchdown.summarize(results[name], beta=0.5, n_boot=200)
+    print(f"{name:<24} {s.mean:8.3f} {s.p1:8.3f} {s.ce:8.3f}")
+
+# The exact oracle is an upper bound on every policy, grid by grid (SPEC §6).
+for name, values in results.items():
+    assert np.all(np.array(values) <= np.array(results["oracle-exact"]) + 1e-12), name

@@ -186,3 +186,10 @@ HEURISTIC_POLICIES: tuple[str, ...] = (
     "cvar:alpha=0.8",
     "cvar:explore:alpha=0.25",
 )
+
+# The UCT baselines of SPEC §6 (touchdown.mcts imports the model, never this module's users).
+from touchdown.mcts import VARIANTS as _MCTS_VARIANTS  # noqa: E402
+from touchdown.mcts import build_mcts_policy as _build_mcts_policy  # noqa: E402
+
+for _variant in _MCTS_VARIANTS:
+    register_policy(f"mcts-{_variant}", _build_mcts_policy)

@@ -1,0 +1,218 @@
+"""The five UCT baselines of SPEC §6 as ordinary policies (``act(belief, cell, z)``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from touchdown.errors import TouchdownError
+from touchdown.grid import FOOTPRINT_EPS, footprint_radius, reachable_mask
+from touchdown.mcts import search
+from touchdown.mcts.settings import VARIANTS, MCTSSettings
+from touchdown.params import Params
+from touchdown.scores import cvar_coefficient, evar_coefficient, get_score
+from touchdown.sensing import Belief, schedule, sigma_after
+from touchdown.terrain import Terrain
+
+Array = NDArray[np.float64]
+
+#: Rollout scores ``mcts-blackbox`` has compiled: name → kind of :mod:`touchdown.mcts.search`.
+SCORE_KINDS: dict[str, int] = {
+    "mean": search.KIND_MEAN,
+    "cvar": search.KIND_LINEAR,
+    "evar": search.KIND_LINEAR,
+    "entropic-cell": search.KIND_ENTROPIC_CELL,
+    "entropic-max": search.KIND_ENTROPIC_MAX,
+    "entropic-mean": search.KIND_ENTROPIC_MEAN,
+    "entropic-min": search.KIND_ENTROPIC_MIN,
+}
+
+#: The frozen-belief variants and the §4 score each searches on.
+FROZEN_SCORES: dict[str, str] = {"mean": "mean", "cvar": "cvar", "entropic-max": "entropic-max"}
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """One decision's search at the root.
+
+    Attributes:
+        action: The chosen action (highest mean Q, ties in action order).
+        q: ``[5]`` mean return Q(root, a) per action (0 where untried).
+        visits: ``[5]`` N(root, a) per action.
+
+    """
+
+    action: int
+    q: Array
+    visits: NDArray[np.int64]
+
+
+def footprint_offsets(
+    z_max: int, theta: float
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
+
+    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. The same
+    comparison as :func:`touchdown.grid.footprint_window` (``dist <= r + 1e-9``).
+    """
+    ptr = [0]
+    all_di: list[NDArray[np.int64]] = []
+    all_dj: list[NDArray[np.int64]] = []
+    for z in range(z_max + 1):
+        r = footprint_radius(z, theta) + FOOTPRINT_EPS
+        reach = int(math.floor(r))
+        d = np.arange(-reach, reach + 1, dtype=np.float64)
+        inside = np.sqrt(d[:, None] ** 2 + d[None, :] ** 2) <= r
+        ii, jj = np.nonzero(inside)
+        all_di.append((ii - reach).astype(np.int64))
+        all_dj.append((jj - reach).astype(np.int64))
+        ptr.append(ptr[-1] + len(ii))
+    return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
+
+
+class MCTSPolicy:
+    """A UCT baseline of §6: a fresh tree per decision, searched to touchdown.
+
+    ``variant`` is one of :data:`touchdown.mcts.settings.VARIANTS`. ``mean``, ``cvar`` and
+    ``entropic-max`` search on the decision's belief, frozen, with the score of the same name
+    (σ_ref of entropic-max fixed on the root's reachable set) as rollout target and landing
+    value; ``oracle`` uses Y for both; ``blackbox`` senses its simulated belief with the true
+    refinement (§3) after every simulated step, rolls out greedily on ``settings.rollout_score``
+    of that belief and values a landing by Y. ``last_result`` holds the last root statistics.
+    """
+
+    def __init__(
+        self,
+        variant: str,
+        params: Params,
+        terrain: Terrain | None = None,
+        settings: MCTSSettings | None = None,
+    ):
+        if variant not in VARIANTS:
+            raise TouchdownError(f"unknown MCTS variant {variant!r} (known: {', '.join(VARIANTS)})")
+        self.variant = variant
+        self.params = params
+        self.settings = MCTSSettings() if settings is None else settings
+        self.last_target: int | None = None
+        self.last_result: SearchResult | None = None
+        if variant in ("oracle", "blackbox"):
+            if terrain is None:
+                raise TouchdownError(f"mcts-{variant} needs the true terrain")
+            self._prior = np.ascontiguousarray(terrain.prior, dtype=np.float64).ravel()
+            self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64).ravel()
+            self._truth = (terrain.prior + terrain.refinement).astype(np.float64).ravel()
+        if variant == "blackbox":
+            self._setup_blackbox()
+
+    def _setup_blackbox(self) -> None:
+        name = self.settings.rollout_score
+        if name not in SCORE_KINDS:
+            raise TouchdownError(
+                f"mcts-blackbox cannot roll out on score {name!r}: compiled scores are "
+                f"{', '.join(SCORE_KINDS)}"
+            )
+        p = self.params
+        self._kind = SCORE_KINDS[name]
+        if name == "cvar":
+            self._coef = cvar_coefficient(p.alpha)
+        elif name == "evar":
+            self._coef = evar_coefficient(p.alpha)
+        else:
+            self._coef = 0.0
+        self._off_ptr, self._off_di, self._off_dj = footprint_offsets(p.z0, p.theta)
+        self._weight = np.array([schedule(z, p.z_upd, p.k) for z in range(p.z0 + 1)])
+        self._sigma_new = np.array([sigma_after(z, p) for z in range(p.z0 + 1)])
+
+    def search(self, belief: Belief, cell: tuple[int, int], z: int) -> SearchResult:
+        """Run one decision's search and return the root statistics."""
+        p = self.params
+        rows, cols = belief.mu.shape
+        root = cell[0] * cols + cell[1]
+        s = self.settings
+        args = (s.iterations, s.exploration_constant, p.c_move, p.travel_weight)
+        if self.variant == "blackbox":
+            if z > p.z0:
+                raise ValueError(f"altitude {z} above z0 = {p.z0}")
+            mu = np.ascontiguousarray(belief.mu, dtype=np.float64).ravel()
+            sigma = np.ascontiguousarray(belief.sigma, dtype=np.float64).ravel()
+            pristine = bool(np.array_equal(mu, self._prior)) and bool(
+                np.all(sigma <= p.sigma_noise)
+            )
+            skip = (self._weight == 0.0) & pristine
+            action, q, n = search.search_blackbox(
+                mu,
+                sigma,
+                self._prior,
+                self._refinement,
+                self._truth,
+                rows,
+                cols,
+                root,
+                z,
+                *args,
+                self._kind,
+                self._coef,
+                0.5 * p.beta,
+                self._off_ptr,
+                self._off_di,
+                self._off_dj,
+                self._weight,
+                self._sigma_new,
+                skip,
+            )
+        else:
+            if self.variant == "oracle":
+                score = self._truth
+            else:
+                fn = get_score(FROZEN_SCORES[self.variant])
+                reachable = reachable_mask(cell, z, (rows, cols))
+                values = fn(belief.mu, belief.sigma, reachable, beta=p.beta, alpha=p.alpha)
+                score = np.ascontiguousarray(values, dtype=np.float64).ravel()
+            action, q, n = search.search_frozen(score, score, rows, cols, root, z, *args)
+        return SearchResult(int(action), q, n)
+
+    def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
+        """Search a fresh tree from (cell, z) and return its root action."""
+        self.last_result = self.search(belief, cell, z)
+        return self.last_result.action
+
+
+class _SpecLike(Protocol):
+    """The fields of :class:`touchdown.policies.PolicySpec` an MCTS builder reads."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def alpha(self) -> float | None: ...
+    @property
+    def iterations(self) -> int | None: ...
+    @property
+    def exploration_constant(self) -> float | None: ...
+    @property
+    def score(self) -> str | None: ...
+
+
+def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
+    """MCTSSettings from a policy spec's ``iterations``, ``exploration_constant`` and ``score``."""
+    defaults = MCTSSettings()
+    return MCTSSettings(
+        iterations=defaults.iterations if spec.iterations is None else spec.iterations,
+        exploration_constant=(
+            defaults.exploration_constant
+            if spec.exploration_constant is None
+            else spec.exploration_constant
+        ),
+        rollout_score=defaults.rollout_score if spec.score is None else spec.score,
+    )
+
+
+def build_mcts_policy(spec: _SpecLike, params: Params, terrain: Terrain) -> MCTSPolicy:
+    """The policy builder registered for ``mcts-<variant>`` (its α is the spec's, if given)."""
+    variant = spec.name.removeprefix("mcts-")
+    if spec.alpha is not None:
+        params = params.with_(alpha=spec.alpha)
+    return MCTSPolicy(variant, params, terrain, settings_from_spec(spec))

@@ -1,0 +1,580 @@
+"""Compiled UCT search over a deterministic descent (SPEC §6), in flat arrays indexed by node id.
+
+A node is a (cell, altitude) reached by a sequence of actions from the root; node 0 is the
+root. Per node and action: ``child`` (node id, −1 while untried), ``visits`` N(s, a) and
+``q`` Q(s, a); per node: ``total`` N(s) = Σ_a N(s, a). At most one node is added per iteration,
+so every array is preallocated with ``iterations + 1`` rows. Cells are row-major flat indices.
+
+Two kernels share the tree code:
+
+- :func:`search_frozen` — the score is a fixed ``[rows * cols]`` array for the whole search
+  (``mcts-mean``, ``mcts-cvar``, ``mcts-entropic-max`` on the frozen belief; ``mcts-oracle``
+  on Y). The greedy target of §5 then never changes while the rollout walks toward it (its
+  objective rises by λ_travel per step and no other cell's rises more), so a rollout is one
+  argmax over the reachable set, memoised per (cell, altitude).
+- :func:`search_blackbox` — the belief is sensed (§3, with the true refinement) after every
+  simulated step; a working copy of the root belief is edited in place and restored from an
+  undo log at the end of each iteration. With a cell-local score only footprint cells change
+  their score, so the rollout target is updated from the footprint alone.
+
+Everything is compiled with ``numba.njit(cache=True)``; nothing recompiles on a second run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Action displacements in SPEC §1 order: up, down, left, right, none.
+_DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
+_DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
+_NONE = 4
+
+#: Compiled score kinds of ``mcts-blackbox`` (see :data:`touchdown.mcts.policies.SCORE_KINDS`).
+KIND_MEAN, KIND_LINEAR, KIND_ENTROPIC_CELL = 0, 1, 2
+KIND_ENTROPIC_MAX, KIND_ENTROPIC_MEAN, KIND_ENTROPIC_MIN = 3, 4, 5
+
+
+@njit(cache=True)
+def _move(cell: int, action: int, rows: int, cols: int) -> int:
+    """Motion model T on a flat cell, saturated at the grid edge (§1)."""
+    i = min(max(cell // cols + _DI[action], 0), rows - 1)
+    j = min(max(cell % cols + _DJ[action], 0), cols - 1)
+    return i * cols + j
+
+
+@njit(cache=True)
+def _step_toward(cell: int, target: int, rows: int, cols: int) -> int:
+    """The action whose next cell is nearest (squared Euclidean) to ``target``; first wins (§5)."""
+    ti = target // cols
+    tj = target % cols
+    best = -1
+    best_d = np.iinfo(np.int64).max
+    for a in range(5):
+        nxt = _move(cell, a, rows, cols)
+        di = nxt // cols - ti
+        dj = nxt % cols - tj
+        d = di * di + dj * dj
+        if d < best_d:
+            best_d = d
+            best = a
+    return best
+
+
+@njit(cache=True)
+def _holds_laterally(cell: int, rows: int, cols: int) -> bool:
+    """Whether the step toward a cell from itself is a saturated (costly) move: it is on an edge.
+
+    The first action in order whose next cell is the cell itself wins the tie of §5.
+    """
+    i = cell // cols
+    j = cell % cols
+    return i == 0 or i == rows - 1 or j == 0 or j == cols - 1
+
+
+@njit(cache=True)
+def _frozen_target(score: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float) -> int:
+    """First row-major argmax over R(cell, alt) of score − λ·d (§5)."""
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = cell
+    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = alt - di
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            v = score[base + j] - lam * float(di + abs(j - cj))
+            if v > best:
+                best = v
+                target = base + j
+    return target
+
+
+@njit(cache=True)
+def _tree_capacity(iterations: int, z: int) -> int:
+    """Rows to preallocate: one node per iteration plus the root, at most the full tree."""
+    full = 1
+    level = 1
+    for _ in range(z):
+        level *= 5
+        full += level
+        if full > iterations:
+            return iterations + 1
+    return min(full, iterations + 1)
+
+
+@njit(cache=True)
+def _select(
+    node: int, child: np.ndarray, visits: np.ndarray, q: np.ndarray, total: np.ndarray, c_uct: float
+) -> int:
+    """The first untried action, else the UCB maximiser (ties in action order)."""
+    for a in range(5):
+        if child[node, a] < 0:
+            return a
+    log_n = np.log(total[node])
+    best = -np.inf
+    chosen = 0
+    for a in range(5):
+        u = q[node, a] + c_uct * np.sqrt(log_n / visits[node, a])
+        if u > best:
+            best = u
+            chosen = a
+    return chosen
+
+
+@njit(cache=True)
+def _root_action(q: np.ndarray, visits: np.ndarray) -> int:
+    """Highest mean Q among the root's tried actions, ties in action order."""
+    best = -np.inf
+    chosen = -1
+    for a in range(5):
+        if visits[0, a] > 0 and (chosen < 0 or q[0, a] > best):
+            best = q[0, a]
+            chosen = a
+    return chosen
+
+
+@njit(cache=True)
+def search_frozen(
+    score: np.ndarray,
+    value: np.ndarray,
+    rows: int,
+    cols: int,
+    root: int,
+    z: int,
+    iterations: int,
+    c_uct: float,
+    c_move: float,
+    lam: float,
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """UCT with a fixed rollout score; returns (root action, Q [5], N [5]).
+
+    Args:
+        score: ``[rows * cols]`` score the greedy rollouts target.
+        value: ``[rows * cols]`` value of a landing cell (the score itself, or Y).
+        rows: Grid rows.
+        cols: Grid columns.
+        root: Flat cell of the decision.
+        z: Altitude of the decision (≥ 1): the tree's depth to touchdown.
+        iterations: Simulations.
+        c_uct: Exploration constant.
+        c_move: Cost of each lateral action in the return.
+        lam: λ_travel of the rollout targets.
+
+    """
+    n_max = _tree_capacity(iterations, z)
+    child = np.full((n_max, 5), -1, dtype=np.int64)
+    visits = np.zeros((n_max, 5), dtype=np.int64)
+    q = np.zeros((n_max, 5), dtype=np.float64)
+    total = np.zeros(n_max, dtype=np.float64)
+    node_cell = np.empty(n_max, dtype=np.int64)
+    node_alt = np.empty(n_max, dtype=np.int64)
+    path_node = np.empty(z + 1, dtype=np.int64)
+    path_action = np.empty(z + 1, dtype=np.int64)
+    memo_target = np.full((z + 1) * rows * cols, -1, dtype=np.int64)
+    node_cell[0] = root
+    node_alt[0] = z
+    n_nodes = 1
+    for _ in range(iterations):
+        node = 0
+        depth = 0
+        lateral = 0
+        while node_alt[node] > 0:
+            a = _select(node, child, visits, q, total, c_uct)
+            path_node[depth] = node
+            path_action[depth] = a
+            depth += 1
+            if a != _NONE:
+                lateral += 1
+            nxt = child[node, a]
+            if nxt < 0:
+                nxt = n_nodes
+                n_nodes += 1
+                child[node, a] = nxt
+                node_cell[nxt] = _move(node_cell[node], a, rows, cols)
+                node_alt[nxt] = node_alt[node] - 1
+                node = nxt
+                break
+            node = nxt
+        cell = node_cell[node]
+        alt = node_alt[node]
+        if alt > 0:
+            key = alt * rows * cols + cell
+            target = memo_target[key]
+            if target < 0:
+                target = _frozen_target(score, cell, alt, rows, cols, lam)
+                memo_target[key] = target
+            ti = target // cols
+            tj = target % cols
+            walk = abs(ti - cell // cols) + abs(tj - cell % cols)
+            lateral += walk
+            if _holds_laterally(target, rows, cols):
+                lateral += alt - walk
+            cell = target
+        g = value[cell] - c_move * lateral
+        for k in range(depth):
+            n = path_node[k]
+            a = path_action[k]
+            visits[n, a] += 1
+            total[n] += 1.0
+            q[n, a] += (g - q[n, a]) / visits[n, a]
+    return _root_action(q, visits), q[0].copy(), visits[0].copy()
+
+
+@njit(cache=True)
+def _cell_score(
+    kind: int, mu: float, sigma: float, coef: float, half_beta: float, sigma_ref: float
+) -> float:
+    """ρ(μ, σ) of one cell, in the same floating-point order as :mod:`touchdown.scores`."""
+    if kind == KIND_MEAN:
+        return mu
+    if kind == KIND_LINEAR:
+        return mu - coef * sigma
+    if kind == KIND_ENTROPIC_CELL:
+        return mu - half_beta * sigma * sigma
+    return mu - half_beta * sigma_ref * sigma
+
+
+@njit(cache=True)
+def _sigma_ref(kind: int, sigma: np.ndarray, cell: int, alt: int, rows: int, cols: int) -> float:
+    """σ_ref over R(cell, alt) for the reachable-set entropic scores (§4); 0 otherwise."""
+    if kind < KIND_ENTROPIC_MAX:
+        return 0.0
+    ci = cell // cols
+    cj = cell % cols
+    acc = 0.0 if kind == KIND_ENTROPIC_MAX else (np.inf if kind == KIND_ENTROPIC_MIN else 0.0)
+    count = 0
+    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
+        rem = alt - abs(i - ci)
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            s = sigma[base + j]
+            if kind == KIND_ENTROPIC_MAX:
+                acc = max(acc, s)
+            elif kind == KIND_ENTROPIC_MIN:
+                acc = min(acc, s)
+            else:
+                acc += s
+            count += 1
+    if kind == KIND_ENTROPIC_MEAN:
+        return acc / count
+    return acc
+
+
+@njit(cache=True)
+def _belief_target(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+) -> int:
+    """First row-major argmax over R(cell, alt) of ρ(μ, σ) − λ·d on the current belief (§5)."""
+    ref = _sigma_ref(kind, sigma, cell, alt, rows, cols)
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = cell
+    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = alt - di
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            idx = base + j
+            s = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, ref)
+            v = s - lam * float(di + abs(j - cj))
+            if v > best:
+                best = v
+                target = idx
+    return target
+
+
+@njit(cache=True)
+def _sense(
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    log_idx: np.ndarray,
+    log_mu: np.ndarray,
+    log_sigma: np.ndarray,
+    n_log: int,
+    skip: np.ndarray,
+) -> int:
+    """§3 sensing at (cell, alt) with the true refinement, logging every changed cell.
+
+    ``skip[alt]`` marks altitudes known to change nothing (w = 0 on a belief that is still
+    the prior, see :func:`search_blackbox`). Returns the new length of the undo log.
+    """
+    if skip[alt]:
+        return n_log
+    ci = cell // cols
+    cj = cell % cols
+    w = weight[alt]
+    s_new = sigma_new[alt]
+    for k in range(off_ptr[alt], off_ptr[alt + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        idx = i * cols + j
+        m = prior[idx] + w * refinement[idx]
+        s = min(sigma[idx], s_new)
+        if m != mu[idx] or s != sigma[idx]:
+            log_idx[n_log] = idx
+            log_mu[n_log] = mu[idx]
+            log_sigma[n_log] = sigma[idx]
+            n_log += 1
+            mu[idx] = m
+            sigma[idx] = s
+    return n_log
+
+
+@njit(cache=True)
+def _footprint_target(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    cell: int,
+    alt: int,
+    target: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+) -> int:
+    """The greedy target after sensing F(cell, alt), given that ``target`` was the argmax
+    before the step and its score did not drop: only footprint cells can overtake it.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    best = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0) - lam * float(
+        abs(target // cols - ci) + abs(target % cols - cj)
+    )
+    for k in range(off_ptr[alt], off_ptr[alt + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        d = abs(i - ci) + abs(j - cj)
+        if d > alt:
+            continue
+        idx = i * cols + j
+        v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
+        if v > best or (v == best and idx < target):
+            best = v
+            target = idx
+    return target
+
+
+@njit(cache=True)
+def search_blackbox(
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    truth: np.ndarray,
+    rows: int,
+    cols: int,
+    root: int,
+    z: int,
+    iterations: int,
+    c_uct: float,
+    c_move: float,
+    lam: float,
+    kind: int,
+    coef: float,
+    half_beta: float,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    skip: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """UCT whose simulated belief is sensed with the true refinement; returns (action, Q, N).
+
+    Args:
+        mu0: ``[rows * cols]`` belief mean of the decision (already sensed at the root).
+        sigma0: ``[rows * cols]`` belief ambiguity of the decision.
+        prior: ``[rows * cols]`` μ_init.
+        refinement: ``[rows * cols]`` the true Δ.
+        truth: ``[rows * cols]`` Y, the value of a landing cell.
+        rows: Grid rows.
+        cols: Grid columns.
+        root: Flat cell of the decision.
+        z: Altitude of the decision (≥ 1).
+        iterations: Simulations.
+        c_uct: Exploration constant.
+        c_move: Cost of each lateral action in the return.
+        lam: λ_travel of the rollout targets.
+        kind: Compiled score kind (``KIND_*``).
+        coef: k(α) of a linear score μ − k·σ (CVaR, EVaR).
+        half_beta: β/2 of the entropic scores.
+        off_ptr: ``[z + 2]`` start of each altitude's footprint offsets in ``off_di``/``off_dj``.
+        off_di: Row offsets of the footprints, altitude by altitude.
+        off_dj: Column offsets of the footprints.
+        weight: ``[z + 1]`` w(altitude) of §3.
+        sigma_new: ``[z + 1]`` σ_noise·(1 − w(altitude)).
+        skip: ``[z + 1]`` bool, altitudes whose sensing is a no-op and is skipped: w = 0
+            while the root belief is still the prior with σ ≤ σ_noise (altitudes only fall
+            along a path, so such a sensing writes μ = prior and leaves σ as it is).
+
+    """
+    n_max = _tree_capacity(iterations, z)
+    child = np.full((n_max, 5), -1, dtype=np.int64)
+    visits = np.zeros((n_max, 5), dtype=np.int64)
+    q = np.zeros((n_max, 5), dtype=np.float64)
+    total = np.zeros(n_max, dtype=np.float64)
+    node_cell = np.empty(n_max, dtype=np.int64)
+    node_alt = np.empty(n_max, dtype=np.int64)
+    path_node = np.empty(z + 1, dtype=np.int64)
+    path_action = np.empty(z + 1, dtype=np.int64)
+    mu = mu0.copy()
+    sigma = sigma0.copy()
+    capacity = 0
+    for alt in range(1, z + 1):
+        capacity += off_ptr[alt + 1] - off_ptr[alt]
+    log_idx = np.empty(capacity, dtype=np.int64)
+    log_mu = np.empty(capacity, dtype=np.float64)
+    log_sigma = np.empty(capacity, dtype=np.float64)
+    local = kind < KIND_ENTROPIC_MAX
+    node_cell[0] = root
+    node_alt[0] = z
+    n_nodes = 1
+    for _ in range(iterations):
+        node = 0
+        depth = 0
+        lateral = 0
+        n_log = 0
+        while node_alt[node] > 0:
+            a = _select(node, child, visits, q, total, c_uct)
+            path_node[depth] = node
+            path_action[depth] = a
+            depth += 1
+            if a != _NONE:
+                lateral += 1
+            nxt = child[node, a]
+            expanded = nxt < 0
+            if expanded:
+                nxt = n_nodes
+                n_nodes += 1
+                child[node, a] = nxt
+                node_cell[nxt] = _move(node_cell[node], a, rows, cols)
+                node_alt[nxt] = node_alt[node] - 1
+            node = nxt
+            if node_alt[node] > 0:
+                n_log = _sense(
+                    mu,
+                    sigma,
+                    prior,
+                    refinement,
+                    node_cell[node],
+                    node_alt[node],
+                    rows,
+                    cols,
+                    off_ptr,
+                    off_di,
+                    off_dj,
+                    weight,
+                    sigma_new,
+                    log_idx,
+                    log_mu,
+                    log_sigma,
+                    n_log,
+                    skip,
+                )
+            if expanded:
+                break
+        cell = node_cell[node]
+        alt = node_alt[node]
+        if alt > 0:
+            target = _belief_target(kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta)
+            while alt > 0:
+                a = _step_toward(cell, target, rows, cols)
+                if a != _NONE:
+                    lateral += 1
+                cell = _move(cell, a, rows, cols)
+                alt -= 1
+                if alt == 0:
+                    break
+                if local:
+                    before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
+                n_log = _sense(
+                    mu,
+                    sigma,
+                    prior,
+                    refinement,
+                    cell,
+                    alt,
+                    rows,
+                    cols,
+                    off_ptr,
+                    off_di,
+                    off_dj,
+                    weight,
+                    sigma_new,
+                    log_idx,
+                    log_mu,
+                    log_sigma,
+                    n_log,
+                    skip,
+                )
+                if local:
+                    after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
+                    if after >= before:
+                        target = _footprint_target(
+                            kind,
+                            mu,
+                            sigma,
+                            cell,
+                            alt,
+                            target,
+                            rows,
+                            cols,
+                            lam,
+                            coef,
+                            half_beta,
+                            off_ptr,
+                            off_di,
+                            off_dj,
+                        )
+                    else:
+                        target = _belief_target(
+                            kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
+                        )
+                else:
+                    target = _belief_target(
+                        kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
+                    )
+        g = truth[cell] - c_move * lateral
+        for k in range(depth):
+            n = path_node[k]
+            a = path_action[k]
+            visits[n, a] += 1
+            total[n] += 1.0
+            q[n, a] += (g - q[n, a]) / visits[n, a]
+        for k in range(n_log - 1, -1, -1):
+            idx = log_idx[k]
+            mu[idx] = log_mu[k]
+            sigma[idx] = log_sigma[k]
+    return _root_action(q, visits), q[0].copy(), visits[0].copy()

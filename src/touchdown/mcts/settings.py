@@ -1,0 +1,47 @@
+"""The one settings dataclass of the UCT baselines (SPEC §6; the paper's hyperparameter table)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from touchdown.errors import TouchdownError
+from touchdown.scores import SCORES
+
+#: The five MCTS variants of SPEC §6, by their suffix after ``mcts-``.
+VARIANTS: tuple[str, ...] = ("mean", "cvar", "entropic-max", "oracle", "blackbox")
+
+
+@dataclass(frozen=True)
+class MCTSSettings:
+    """How a UCT baseline searches; fixed when the policy is built.
+
+    Every decision builds a fresh tree, searches to touchdown (depth = altitude), expands one
+    node per iteration and finishes the iteration with a greedy rollout (§5). Untried actions
+    are tried first, in action order; otherwise the action maximising
+    Q(s, a) + c·√(ln N(s) / N(s, a)) is taken, N(s) = Σ_a N(s, a), ties in action order. The
+    root action is the highest mean Q, ties in action order. The search is deterministic and
+    draws no random numbers.
+
+    Attributes:
+        iterations: UCT iterations (simulations) per decision; the paper uses 700.
+        exploration_constant: UCT exploration constant c (value units); the paper uses 3.0.
+        rollout_score: Score name (§4) of the greedy rollouts of ``mcts-blackbox``, read on
+            the simulated belief; the other variants roll out on their own score.
+
+    """
+
+    iterations: int = 700
+    exploration_constant: float = 3.0
+    rollout_score: str = "mean"
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise TouchdownError(f"iterations must be >= 1, got {self.iterations}")
+        if not self.exploration_constant >= 0:
+            raise TouchdownError(
+                f"exploration constant must be >= 0, got {self.exploration_constant}"
+            )
+        if self.rollout_score not in SCORES:
+            raise TouchdownError(
+                f"unknown rollout score {self.rollout_score!r} (known: {', '.join(SCORES)})"
+            )

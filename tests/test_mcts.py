@@ -1,0 +1,153 @@
+"""The UCT baselines of SPEC §6: compiled search against the plain reference, and invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from touchdown import Belief, Params, Terrain, TouchdownError, make_terrain, run_episode, sense
+from touchdown.grid import ACTIONS
+from touchdown.mcts import MCTSPolicy, MCTSSettings
+from touchdown.mcts.reference import reference_search
+from touchdown.planners import oracle_exact_target
+from touchdown.policies import PolicySpec, build_policy
+
+SMALL = Params(rows=7, cols=7, z0=6, z_upd=5, k=2.0, sigma_noise=3.0)
+VARIANTS = ("mean", "cvar", "entropic-max", "oracle", "blackbox")
+ROLLOUT_SCORES = (
+    "mean",
+    "cvar",
+    "evar",
+    "entropic-cell",
+    "entropic-max",
+    "entropic-mean",
+    "entropic-min",
+)
+CASES = [(v, "mean") for v in VARIANTS[:-1]] + [("blackbox", s) for s in ROLLOUT_SCORES]
+
+
+def _decision_belief(terrain, params, cell, z):
+    belief = Belief.initial(terrain, params)
+    sense(belief, terrain, cell, z, params)
+    return belief
+
+
+@pytest.mark.parametrize(("variant", "rollout_score"), CASES)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_search_matches_reference(variant, rollout_score, seed):
+    terrain = make_terrain(SMALL, 11, seed)
+    settings = MCTSSettings(iterations=250, rollout_score=rollout_score)
+    policy = MCTSPolicy(variant, SMALL, terrain, settings)
+    # a corner (saturated holds), an edge and the centre, at informative and blind altitudes
+    for cell, z in (((0, 0), 6), ((3, 3), 6), ((6, 2), 4), ((1, 5), 2), ((3, 0), 1)):
+        belief = _decision_belief(terrain, SMALL, cell, z)
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search(variant, belief, cell, z, SMALL, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_actions_are_legal_and_deterministic(variant):
+    params = Params(rows=12, cols=12, z0=10, z_upd=8)
+    terrain = make_terrain(params, 3, 0)
+    belief = _decision_belief(terrain, params, (5, 6), 7)
+    first = MCTSPolicy(variant, params, terrain, MCTSSettings(iterations=300))
+    second = MCTSPolicy(variant, params, terrain, MCTSSettings(iterations=300))
+    a1 = first.act(belief, (5, 6), 7)
+    q1 = first.last_result.q.copy()
+    assert 0 <= a1 < len(ACTIONS)
+    assert first.last_target is None
+    assert first.act(belief, (5, 6), 7) == a1 == second.act(belief, (5, 6), 7)
+    np.testing.assert_array_equal(second.last_result.q, q1)
+    assert int(first.last_result.visits.sum()) == 300
+
+
+def test_search_leaves_the_belief_untouched():
+    terrain = make_terrain(SMALL, 2, 0)
+    belief = _decision_belief(terrain, SMALL, (3, 3), 4)
+    before = belief.copy()
+    MCTSPolicy("blackbox", SMALL, terrain).act(belief, (3, 3), 4)
+    np.testing.assert_array_equal(belief.mu, before.mu)
+    np.testing.assert_array_equal(belief.sigma, before.sigma)
+
+
+def _oracle_gaps(params, iterations, seeds, base_seed):
+    gaps = []
+    for g in seeds:
+        terrain = make_terrain(params, base_seed, g)
+        record = run_episode(f"mcts-oracle:iterations={iterations}", terrain, params)
+        gaps.append(oracle_exact_target(terrain, params)[1] - record.landing_value)
+    return np.array(gaps)
+
+
+def test_mcts_oracle_never_beats_oracle_exact():
+    params = Params(rows=9, cols=9, z0=8, z_upd=6)
+    for iterations in (10, 700):
+        assert np.all(_oracle_gaps(params, iterations, range(20), 100) >= -1e-12)
+
+
+def test_mcts_oracle_reaches_oracle_exact_on_a_small_grid():
+    params = Params(rows=3, cols=3, z0=2, prior_smoothing=1.0)
+    gaps = _oracle_gaps(params, 100_000, range(30), 7)
+    np.testing.assert_allclose(gaps, 0.0, atol=1e-12)
+
+
+def test_more_iterations_do_not_widen_the_oracle_gap():
+    # Measured, not monotone in general: UCT picks the highest *mean* Q with c = 3 on values
+    # of range ~20, so between ~100 and ~700 iterations the mean gap can rise (see the report).
+    params = Params(rows=7, cols=7, z0=6, z_upd=6)
+    few = _oracle_gaps(params, 10, range(20), 100).mean()
+    paper = _oracle_gaps(params, 700, range(20), 100).mean()
+    assert paper <= few
+
+
+@pytest.mark.slow
+def test_many_iterations_do_not_widen_the_oracle_gap():
+    params = Params(rows=7, cols=7, z0=6, z_upd=6)
+    paper = _oracle_gaps(params, 700, range(20), 100).mean()
+    many = _oracle_gaps(params, 20_000, range(20), 100).mean()
+    assert many <= paper + 1e-12
+
+
+def test_blackbox_with_zero_refinement_is_oracle_on_the_prior():
+    params = Params(rows=9, cols=9, z0=8, z_upd=6, k=4.0)
+    base = make_terrain(params, 5, 0)
+    terrain = Terrain(prior=base.prior, refinement=np.zeros_like(base.prior))
+    settings = MCTSSettings(iterations=400)
+    oracle = MCTSPolicy("oracle", params, terrain, settings)
+    blackbox = MCTSPolicy("blackbox", params, terrain, settings)
+    for cell, z in (((4, 4), 8), ((0, 3), 5), ((8, 8), 2)):
+        belief = _decision_belief(terrain, params, cell, z)
+        a, b = oracle.search(belief, cell, z), blackbox.search(belief, cell, z)
+        assert a.action == b.action
+        np.testing.assert_array_equal(a.visits, b.visits)
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    assert run_episode("mcts-blackbox", terrain, params).actions == (
+        run_episode("mcts-oracle", terrain, params).actions
+    )
+
+
+def test_specs_configure_the_search():
+    terrain = make_terrain(SMALL, 1, 0)
+    policy = build_policy("mcts-cvar:alpha=0.25:iterations=50:exploration-constant=1.5",
+                          SMALL, terrain)  # fmt: skip
+    assert isinstance(policy, MCTSPolicy)
+    assert policy.params.alpha == 0.25
+    assert policy.settings == MCTSSettings(iterations=50, exploration_constant=1.5)
+    assert build_policy("mcts-blackbox:score=cvar", SMALL, terrain).settings.rollout_score == (
+        "cvar"
+    )
+    assert MCTSSettings() == MCTSSettings(iterations=700, exploration_constant=3.0)
+
+
+def test_blackbox_refuses_an_uncompiled_score(monkeypatch):
+    from touchdown import scores
+
+    monkeypatch.setitem(scores.SCORES, "custom", scores.SCORES["mean"])
+    terrain = make_terrain(SMALL, 1, 0)
+    with pytest.raises(TouchdownError, match="cannot roll out on score 'custom'"):
+        build_policy(PolicySpec("mcts-blackbox", score="custom"), SMALL, terrain)
+    with pytest.raises(TouchdownError):
+        MCTSSettings(iterations=0)

@@ -18,8 +18,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/touchdown compare --k 15 --sigma-noise 5 --grids 200 --seed 0 \
-		--policies heuristics,oracle-exact --figure $(DEMO_OUT)/primary.png --csv $(DEMO_OUT)/primary.csv
+	$(BIN)/touchdown reproduce --preset quick --out $(DEMO_OUT) --resume
 
 lint: $(STAMP)
 	$(BIN)/ruff check $(LINT_PATHS)
@@ -34,6 +33,8 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_time.py
+	$(BIN)/python benchmarks/mcts_time.py
+	$(BIN)/python benchmarks/sweep_time.py
 
 clean:
 	rm -rf $(VENV) $(DEMO_OUT)

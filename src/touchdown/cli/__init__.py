@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 
 from touchdown.errors import TouchdownError
@@ -40,6 +38,3 @@ def main(argv: list[str] | None = None) -> int:
 from touchdown.cli import experiments as _experiments  # noqa: E402,F401  (run/report/reproduce)
 from touchdown.cli import run as _run  # noqa: E402,F401  (terrain/episode/compare)
 from touchdown.cli import show as _show  # noqa: E402,F401  (registers show)
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -96,7 +96,10 @@ def report(out: str) -> None:
 
 @cli.command()
 @click.option(
-    "--preset", type=click.Choice(PRESETS), default="quick", show_default=True,
+    "--preset",
+    type=click.Choice(PRESETS),
+    default="quick",
+    show_default=True,
     help="Which preset to reproduce.",
 )
 @_out
@@ -115,9 +118,14 @@ def reproduce(
     address: str | None,
 ) -> None:
     """Run a preset and write its report: the paper's figures and tables in one command."""
-    from touchdown.experiments.report import write_report
+    from touchdown.cli.run import format_summary
+    from touchdown.experiments.report import headline_table, write_report
 
     spec = load_experiment(preset)
     _run(spec.with_grids(grids) if grids else spec, out, executor, workers, resume, address, True)
     path = write_report(out)
-    click.echo(f"wrote {path}")
+    table = headline_table(out)
+    if table is not None:
+        click.echo("k = 15, sigma_noise = 5:")
+        click.echo(format_summary(table))
+    click.echo(f"wrote {path} (figures in {Path(out) / 'figures'})")

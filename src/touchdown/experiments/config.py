@@ -49,6 +49,7 @@ class Study:
         policies: Policy specs (text form of :class:`touchdown.PolicySpec`).
         block: Grids per task (and per shard).
         role: ``eval`` or ``tuning``.
+
     """
 
     name: str

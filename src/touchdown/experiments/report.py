@@ -62,8 +62,10 @@ class Report:
         """Save ``fig`` as PNG and PDF; return the Markdown image line."""
         (self.out / "figures").mkdir(parents=True, exist_ok=True)
         for ext in ("png", "pdf"):
-            _atomic(lambda p, e=ext: fig.savefig(p, dpi=130, format=e),
-                    self.out / "figures" / f"{name}.{ext}")
+            _atomic(
+                lambda p, e=ext: fig.savefig(p, dpi=130, format=e),
+                self.out / "figures" / f"{name}.{ext}",
+            )
         plt.close(fig)
         return f"![{name}](figures/{name}.png)"
 
@@ -108,6 +110,16 @@ def _metrics(values: np.ndarray, beta: float) -> tuple[float, float, float]:
     return float(np.mean(values)), p1(values), float(certainty_equivalent(values, beta))
 
 
+def headline_table(out: str | Path) -> pd.DataFrame | None:
+    """The summary table of the headline regime (k = 15, σ_noise = 5), or None if absent."""
+    rows = load_episodes(out)
+    manifest = json.loads((Path(out) / "experiment.json").read_text())
+    frame = _regime(_dedupe(rows[rows["role"] == "eval"]), *HEADLINE)
+    if frame.empty:
+        return None
+    return _ordered(summary_table(frame, float(manifest["params"]["beta"])))
+
+
 def write_report(out: str | Path) -> Path:
     """Write ``OUT/REPORT.md`` and its figures and tables; return the report's path."""
     out = Path(out)
@@ -150,11 +162,27 @@ def primary_product(report: Report, evals: pd.DataFrame) -> pd.DataFrame | None:
         "(95 % bootstrap intervals)"
     )
     for ext in ("png", "pdf"):
-        _atomic(lambda p, e=ext: primary_figure(table, p, title, fmt=e),
-                fig_path / f"primary.{ext}")
+        _atomic(
+            lambda p, e=ext: primary_figure(table, p, title, fmt=e), fig_path / f"primary.{ext}"
+        )
     shown = table[
-        ["label", "policy", "n", "mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi",
-         "ce", "ce_lo", "ce_hi", "p5", "minimum", "std"]
+        [
+            "label",
+            "policy",
+            "n",
+            "mean",
+            "mean_lo",
+            "mean_hi",
+            "p1",
+            "p1_lo",
+            "p1_hi",
+            "ce",
+            "ce_lo",
+            "ce_hi",
+            "p5",
+            "minimum",
+            "std",
+        ]
     ]
     report.add(
         "## (a) Primary results (k = 15, σ_noise = 5)\n\n![primary](figures/primary.png)\n\n"
@@ -184,8 +212,11 @@ def compute_product(report: Report, evals: pd.DataFrame) -> None:
         "decisions) and median of per-episode medians, in ms, measured inside the sweep "
         "(its worker processes share the machine). The single-threaded table of "
         "`benchmarks/step_time.py` and `benchmarks/mcts_time.py` is the clean measurement.\n\n"
-        + report.table(table[["label", "policy", "mean_ms", "median_ms", "episodes"]],
-                       "compute_time", floatfmt=".4f")
+        + report.table(
+            table[["label", "policy", "mean_ms", "median_ms", "episodes"]],
+            "compute_time",
+            floatfmt=".4f",
+        )
     )
 
 
@@ -213,8 +244,11 @@ def gap_rows(evals: pd.DataFrame, beta: float) -> pd.DataFrame:
             "sigma_noise": sigma,
             "best_by_CE": PolicySpec.parse(best).label,
         }
-        for ref, name in (("mcts-oracle", "Oracle"), ("mcts-blackbox", "Blackbox"),
-                          ("oracle-exact", "Exact")):
+        for ref, name in (
+            ("mcts-oracle", "Oracle"),
+            ("mcts-blackbox", "Blackbox"),
+            ("oracle-exact", "Exact"),
+        ):
             for n, metric in enumerate(("mean", "P1", "CE")):
                 value = stats[ref][n] - candidates[best][n] if ref in stats else math.nan
                 row[f"{name} {metric}"] = value
@@ -232,8 +266,7 @@ def gap_product(report: Report, evals: pd.DataFrame) -> None:
         "## (c) Gap to high-information references\n\n"
         "Per regime, the non-reference policy with the highest CE and (reference − best) for "
         "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
-        "NaN means that reference was not run in that regime.\n\n"
-        + report.table(table, "gap")
+        "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
     )
 
 
@@ -243,16 +276,25 @@ def _alpha_of(policy: str) -> float:
 
 def alpha_table(tuning: pd.DataFrame, beta: float) -> pd.DataFrame:
     """The α sweep: mean, P1, CE per (k, mode, α) of the CVaR policies in tuning rows."""
-    frame = tuning[tuning["policy"].str.startswith("cvar:") & ~tuning["policy"].str.contains(
-        "lambda")]
+    frame = tuning[
+        tuning["policy"].str.startswith("cvar:") & ~tuning["policy"].str.contains("lambda")
+    ]
     out = []
     for (k, sigma, policy), group in frame.groupby(["k", "sigma_noise", "policy"], sort=False):
         spec = PolicySpec.parse(policy)
         mean, tail, ce = _metrics(group["landing_value"].to_numpy(), beta)
-        out.append({"k": k, "sigma_noise": sigma,
-                    "mode": "exploratory" if spec.explore else "greedy",
-                    "alpha": spec.alpha, "mean": mean, "P1": tail, "CE": ce,
-                    "grids": len(group)})
+        out.append(
+            {
+                "k": k,
+                "sigma_noise": sigma,
+                "mode": "exploratory" if spec.explore else "greedy",
+                "alpha": spec.alpha,
+                "mean": mean,
+                "P1": tail,
+                "CE": ce,
+                "grids": len(group),
+            }
+        )
     table = pd.DataFrame(out)
     return table.sort_values(["k", "mode", "alpha"]).reset_index(drop=True) if out else table
 
@@ -268,8 +310,14 @@ def alpha_product(report: Report, tuning: pd.DataFrame) -> None:
     colours = {7.0: "tab:blue", 15.0: "tab:red"}
     for (k, mode), group in table.groupby(["k", "mode"]):
         for ax, metric in zip(axes, ("mean", "P1"), strict=True):
-            ax.plot(group["alpha"], group[metric], styles[mode], marker="o",
-                    color=colours.get(k, "black"), label=f"k = {k:g}, {mode}")
+            ax.plot(
+                group["alpha"],
+                group[metric],
+                styles[mode],
+                marker="o",
+                color=colours.get(k, "black"),
+                label=f"k = {k:g}, {mode}",
+            )
     axes[0].set_ylabel("mean landing value")
     axes[1].set_ylabel("1st percentile (P1)")
     axes[1].set_xlabel("CVaR level α (smaller is more conservative)")
@@ -284,12 +332,22 @@ def alpha_product(report: Report, tuning: pd.DataFrame) -> None:
     for (k, mode), group in table.groupby(["k", "mode"]):
         best_ce = group.loc[group["CE"].idxmax()]
         best_p1 = group.loc[group["P1"].idxmax()]
-        choice.append({"k": k, "mode": mode, "best α by CE": best_ce["alpha"],
-                       "CE": best_ce["CE"], "best α by P1": best_p1["alpha"],
-                       "P1": best_p1["P1"]})
+        choice.append(
+            {
+                "k": k,
+                "mode": mode,
+                "best α by CE": best_ce["alpha"],
+                "CE": best_ce["CE"],
+                "best α by P1": best_p1["alpha"],
+                "P1": best_p1["P1"],
+            }
+        )
     report.add(
-        "## (d) CVaR α sweep (tuning grids)\n\n" + image + "\n\n"
-        + report.table(table, "alpha_sweep") + "\n\nBest α per regime and mode:\n\n"
+        "## (d) CVaR α sweep (tuning grids)\n\n"
+        + image
+        + "\n\n"
+        + report.table(table, "alpha_sweep")
+        + "\n\nBest α per regime and mode:\n\n"
         + report.table(pd.DataFrame(choice), "alpha_choice")
     )
 
@@ -305,11 +363,16 @@ def lambda_table(tuning: pd.DataFrame, beta: float) -> pd.DataFrame:
             for _, g in group.groupby(["k", "sigma_noise"])
         ]
         base = spec.with_(lambda_explore=None)
-        out.append({"policy": base.label, "lambda_explore": spec.lambda_explore,
-                    "mean": float(np.mean([m[0] for m in per_regime])),
-                    "P1": float(np.mean([m[1] for m in per_regime])),
-                    "CE": float(np.mean([m[2] for m in per_regime])),
-                    "regimes": len(per_regime)})
+        out.append(
+            {
+                "policy": base.label,
+                "lambda_explore": spec.lambda_explore,
+                "mean": float(np.mean([m[0] for m in per_regime])),
+                "P1": float(np.mean([m[1] for m in per_regime])),
+                "CE": float(np.mean([m[2] for m in per_regime])),
+                "regimes": len(per_regime),
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -325,7 +388,9 @@ def lambda_product(report: Report, tuning: pd.DataFrame) -> None:
     for policy, group in table.groupby("policy", sort=False):
         x = group["lambda_explore"].replace(0.0, 3e-5)
         ax.semilogx(x, group["CE"], marker="o", label=policy)
-    ax.axvline(chosen if chosen > 0 else 3e-5, color="black", ls=":", label=f"chosen λ = {chosen:g}")
+    ax.axvline(
+        chosen if chosen > 0 else 3e-5, color="black", ls=":", label=f"chosen λ = {chosen:g}"
+    )
     ax.set_xlabel("λ_explore (λ = 0 drawn at 3e-5)")
     ax.set_ylabel("CE, averaged over tuning regimes")
     ax.set_title("λ_explore sweep on tuning grids (seed 1)")
@@ -336,8 +401,11 @@ def lambda_product(report: Report, tuning: pd.DataFrame) -> None:
     report.add(
         "## Tuning of λ_explore (tuning grids, seed 1)\n\n"
         f"Chosen λ_explore = **{chosen:g}**: the value with the highest CE averaged over the "
-        "four exploratory policies and the tuning regimes.\n\n" + image + "\n\n"
-        + report.table(table, "lambda_sweep", floatfmt=".4g") + "\n\nAveraged over policies:\n\n"
+        "four exploratory policies and the tuning regimes.\n\n"
+        + image
+        + "\n\n"
+        + report.table(table, "lambda_sweep", floatfmt=".4g")
+        + "\n\nAveraged over policies:\n\n"
         + report.table(overall, "lambda_choice", floatfmt=".4g")
     )
 
@@ -347,8 +415,17 @@ def regime_grid(evals: pd.DataFrame, beta: float) -> pd.DataFrame:
     out = []
     for (k, sigma, policy), group in evals.groupby(["k", "sigma_noise", "policy"], sort=False):
         mean, tail, ce = _metrics(group["landing_value"].to_numpy(), beta)
-        out.append({"k": k, "sigma_noise": sigma, "policy": policy,
-                    "label": group["label"].iloc[0], "mean": mean, "P1": tail, "CE": ce})
+        out.append(
+            {
+                "k": k,
+                "sigma_noise": sigma,
+                "policy": policy,
+                "label": group["label"].iloc[0],
+                "mean": mean,
+                "P1": tail,
+                "CE": ce,
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -366,7 +443,8 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
     for policy in heuristics:
         sub = grid[grid["policy"] == policy].pivot(index="k", columns="sigma_noise", values="CE")
         exact = grid[grid["policy"] == "oracle-exact"].pivot(
-            index="k", columns="sigma_noise", values="CE")
+            index="k", columns="sigma_noise", values="CE"
+        )
         gaps[policy] = (exact - sub).reindex(index=ks, columns=sigmas) if not exact.empty else sub
     vmax = max(float(np.nanmax(g.to_numpy())) for g in gaps.values())
     image = None
@@ -374,8 +452,15 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
         data = gaps[policy].to_numpy()
         image = ax.imshow(data, origin="lower", cmap="magma_r", vmin=0, vmax=vmax, aspect="auto")
         for (r, c), value in np.ndenumerate(data):
-            ax.text(c, r, f"{value:.2f}", ha="center", va="center", fontsize=7,
-                    color="white" if value > 0.6 * vmax else "black")
+            ax.text(
+                c,
+                r,
+                f"{value:.2f}",
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="white" if value > 0.6 * vmax else "black",
+            )
         ax.set_title(PolicySpec.parse(policy).label)
         ax.set_xticks(range(len(sigmas)), [f"{s:g}" for s in sigmas])
         ax.set_yticks(range(len(ks)), [f"{k:g}" for k in ks])
@@ -383,24 +468,29 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
         ax.set_xlabel("σ_noise")
     for ax in axes[:, 0]:
         ax.set_ylabel("k")
-    fig.colorbar(image, ax=axes, label="CE gap to oracle-exact (lower is better)")
+    if image is not None:
+        fig.colorbar(image, ax=axes, label="CE gap to oracle-exact (lower is better)")
     fig.suptitle("CE gap to the exact optimum, per heuristic, over every (k, σ_noise)")
     gap_image = report.figure(fig, "heatmap_ce_gap")
 
     mean_rows = grid[grid["policy"] == "mean"].set_index(["k", "sigma_noise"])
     risk = grid[grid["policy"].isin(heuristics[2:])]
     best = risk.loc[risk.groupby(["k", "sigma_noise"])["CE"].idxmax()].set_index(
-        ["k", "sigma_noise"])
-    gain = pd.DataFrame({
-        "CE gain": best["CE"] - mean_rows["CE"],
-        "P1 gain": best["P1"] - mean_rows["P1"],
-        "mean gain": best["mean"] - mean_rows["mean"],
-        "best": best["label"],
-    }).reset_index()
+        ["k", "sigma_noise"]
+    )
+    gain = pd.DataFrame(
+        {
+            "CE gain": best["CE"] - mean_rows["CE"],
+            "P1 gain": best["P1"] - mean_rows["P1"],
+            "mean gain": best["mean"] - mean_rows["mean"],
+            "best": best["label"],
+        }
+    ).reset_index()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
     for ax, metric in zip(axes, ("CE gain", "P1 gain", "mean gain"), strict=True):
         pivot = gain.pivot(index="k", columns="sigma_noise", values=metric).reindex(
-            index=ks, columns=sigmas)
+            index=ks, columns=sigmas
+        )
         data = pivot.to_numpy(dtype=float)
         lim = float(np.nanmax(np.abs(data))) or 1.0
         im = ax.imshow(data, origin="lower", cmap="RdBu", vmin=-lim, vmax=lim, aspect="auto")
@@ -416,15 +506,23 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
     fig.tight_layout()
     gain_image = report.figure(fig, "heatmap_gain")
     report.add(
-        "## (e) Heat maps over k × σ_noise\n\n" + gain_image + "\n\n" + gap_image + "\n\n"
-        + report.table(gain, "regime_gain") + "\n\nEvery regime and policy:\n\n"
+        "## (e) Heat maps over k × σ_noise\n\n"
+        + gain_image
+        + "\n\n"
+        + gap_image
+        + "\n\n"
+        + report.table(gain, "regime_gain")
+        + "\n\nEvery regime and policy:\n\n"
         + report.table(grid.drop(columns=["policy"]), "regime_grid")
     )
 
 
 def _fmt(value: float) -> str:
-    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else (
-        f"{value:.3f}")
+    return (
+        "n/a"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else (f"{value:.3f}")
+    )
 
 
 def claims_product(
@@ -434,8 +532,11 @@ def claims_product(
     claims: list[dict[str, str]] = []
 
     def claim(text: str, numbers: str, holds: bool | None) -> None:
-        verdict = "not tested (rows missing)" if holds is None else ("holds" if holds else
-                                                                     "does not hold")
+        verdict = (
+            "not tested (rows missing)"
+            if holds is None
+            else ("holds" if holds else "does not hold")
+        )
         claims.append({"claim": text, "numbers here": numbers, "verdict": verdict})
 
     stats = {} if headline is None else headline.set_index("policy").to_dict("index")
@@ -446,127 +547,189 @@ def claims_product(
     risk_expl = ["entropic-cell:explore", "entropic-max:explore", "cvar:explore:alpha=0.25"]
     needed = ["mean", *risk_expl, "cvar:alpha=0.8"]
     if all(p in stats for p in needed):
-        beats = {p: (get(p, "p1") > get("mean", "p1"), get(p, "ce") > get("mean", "ce"))
-                 for p in [*risk_expl, "cvar:alpha=0.8"]}
-        nums = "; ".join(
-            f"{PolicySpec.parse(p).label}: P1 {get(p, 'p1'):.2f}, CE {get(p, 'ce'):.2f}"
-            for p in beats) + f"; Mean: P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}"
-        claim("At k=15, σ=5 every exploratory risk-averse policy and tuned CVaR beat Mean on "
-              "P1 and CE", nums, all(a and b for a, b in beats.values()))
+        beats = {
+            p: (get(p, "p1") > get("mean", "p1"), get(p, "ce") > get("mean", "ce"))
+            for p in [*risk_expl, "cvar:alpha=0.8"]
+        }
+        nums = (
+            "; ".join(
+                f"{PolicySpec.parse(p).label}: P1 {get(p, 'p1'):.2f}, CE {get(p, 'ce'):.2f}"
+                for p in beats
+            )
+            + f"; Mean: P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}"
+        )
+        claim(
+            "At k=15, σ=5 every exploratory risk-averse policy and tuned CVaR beat Mean on "
+            "P1 and CE",
+            nums,
+            all(a and b for a, b in beats.values()),
+        )
         heur = [p for p in PAPER_ORDER[:8] if p in stats]
         best_mean = max(heur, key=lambda p: get(p, "mean"))
-        claim("Mean targeting fares well on the average landing value (within 0.25 of the best "
-              "heuristic's mean)",
-              f"Mean {get('mean', 'mean'):.3f}; best {PolicySpec.parse(best_mean).label} "
-              f"{get(best_mean, 'mean'):.3f}",
-              get(best_mean, "mean") - get("mean", "mean") <= 0.25)
-        claim("…but is weaker in the lower tail: Mean has a lower P1 and CE than the best "
-              "risk-averse heuristic",
-              f"Mean P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}; best P1 "
-              f"{max(get(p, 'p1') for p in heur[2:]):.2f}, best CE "
-              f"{max(get(p, 'ce') for p in heur[2:]):.2f}",
-              get("mean", "p1") < max(get(p, "p1") for p in heur[2:])
-              and get("mean", "ce") < max(get(p, "ce") for p in heur[2:]))
+        claim(
+            "Mean targeting fares well on the average landing value (within 0.25 of the best "
+            "heuristic's mean)",
+            f"Mean {get('mean', 'mean'):.3f}; best {PolicySpec.parse(best_mean).label} "
+            f"{get(best_mean, 'mean'):.3f}",
+            get(best_mean, "mean") - get("mean", "mean") <= 0.25,
+        )
+        claim(
+            "…but is weaker in the lower tail: Mean has a lower P1 and CE than the best "
+            "risk-averse heuristic",
+            f"Mean P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}; best P1 "
+            f"{max(get(p, 'p1') for p in heur[2:]):.2f}, best CE "
+            f"{max(get(p, 'ce') for p in heur[2:]):.2f}",
+            get("mean", "p1") < max(get(p, "p1") for p in heur[2:])
+            and get("mean", "ce") < max(get(p, "ce") for p in heur[2:]),
+        )
     else:
         claim("Risk-averse policies beat Mean on P1 and CE at k=15, σ=5", "", None)
     if "mean:explore" in stats and "mean" in stats:
-        claim("On the tail, exploration hinders mean targeting (Mean expl below Mean on P1 and CE)",
-              f"Mean P1 {get('mean', 'p1'):.2f} CE {get('mean', 'ce'):.2f}; Mean expl P1 "
-              f"{get('mean:explore', 'p1'):.2f} CE {get('mean:explore', 'ce'):.2f}",
-              get("mean:explore", "p1") < get("mean", "p1")
-              and get("mean:explore", "ce") < get("mean", "ce"))
+        claim(
+            "On the tail, exploration hinders mean targeting (Mean expl below Mean on P1 and CE)",
+            f"Mean P1 {get('mean', 'p1'):.2f} CE {get('mean', 'ce'):.2f}; Mean expl P1 "
+            f"{get('mean:explore', 'p1'):.2f} CE {get('mean:explore', 'ce'):.2f}",
+            get("mean:explore", "p1") < get("mean", "p1")
+            and get("mean:explore", "ce") < get("mean", "ce"),
+        )
     if all(p in stats for p in ("entropic-max:explore", "cvar:explore:alpha=0.25")):
         heur = [p for p in PAPER_ORDER[:8] if p in stats]
         top2 = sorted(heur, key=lambda p: get(p, "ce"), reverse=True)[:2]
-        claim("The strongest non-MCTS strategies at k=15, σ=5 are Max σ expl and tuned CVaR expl",
-              "top two by CE: " + ", ".join(
-                  f"{PolicySpec.parse(p).label} ({get(p, 'ce'):.2f})" for p in top2),
-              set(top2) == {"entropic-max:explore", "cvar:explore:alpha=0.25"})
+        claim(
+            "The strongest non-MCTS strategies at k=15, σ=5 are Max σ expl and tuned CVaR expl",
+            "top two by CE: "
+            + ", ".join(f"{PolicySpec.parse(p).label} ({get(p, 'ce'):.2f})" for p in top2),
+            set(top2) == {"entropic-max:explore", "cvar:explore:alpha=0.25"},
+        )
     grid = regime_grid(evals, report.beta)
     if not grid.empty:
         pairs = []
-        for (k, s), g in grid.groupby(["k", "sigma_noise"]):
+        for _, g in grid.groupby(["k", "sigma_noise"]):
             m = g.set_index("policy")["CE"]
-            for a, b in (("entropic-max", "entropic-cell"),
-                         ("entropic-max:explore", "entropic-cell:explore")):
+            for a, b in (
+                ("entropic-max", "entropic-cell"),
+                ("entropic-max:explore", "entropic-cell:explore"),
+            ):
                 if a in m and b in m:
                     pairs.append(m[a] > m[b])
         if pairs:
-            claim("Max σ consistently outperforms C-wise σ (CE, greedy and exploratory, every "
-                  "regime)", f"Max σ ahead in {sum(pairs)} of {len(pairs)} (regime, mode) pairs",
-                  all(pairs))
+            claim(
+                "Max σ consistently outperforms C-wise σ (CE, greedy and exploratory, every "
+                "regime)",
+                f"Max σ ahead in {sum(pairs)} of {len(pairs)} (regime, mode) pairs",
+                all(pairs),
+            )
         mean_ce = grid[grid["policy"] == "mean"].set_index(["k", "sigma_noise"])["CE"]
         risk = grid[grid["policy"].isin(PAPER_ORDER[2:8])]
         if not risk.empty and len(mean_ce) > 1:
             best = risk.groupby(["k", "sigma_noise"])["CE"].max()
             gain = (best - mean_ce).dropna()
             where = gain.idxmax()
-            claim("Risk-averse gains over Mean are largest when refinement is late and "
-                  "unresolved detail large (largest CE gain at k=15, σ=5)",
-                  f"largest CE gain {gain.max():.2f} at (k, σ) = ({where[0]:g}, {where[1]:g}); "
-                  f"at (15, 5): {gain.get(HEADLINE, math.nan):.2f}",
-                  tuple(where) == HEADLINE)
-    mcts_pairs = [("mcts-mean", "mean:explore"), ("mcts-cvar:alpha=0.8", "cvar:explore:alpha=0.25"),
-                  ("mcts-entropic-max", "entropic-max:explore")]
+            claim(
+                "Risk-averse gains over Mean are largest when refinement is late and "
+                "unresolved detail large (largest CE gain at k=15, σ=5)",
+                f"largest CE gain {gain.max():.2f} at (k, σ) = ({where[0]:g}, {where[1]:g}); "
+                f"at (15, 5): {gain.get(HEADLINE, math.nan):.2f}",
+                tuple(where) == HEADLINE,
+            )
+    mcts_pairs = [
+        ("mcts-mean", "mean:explore"),
+        ("mcts-cvar:alpha=0.8", "cvar:explore:alpha=0.25"),
+        ("mcts-entropic-max", "entropic-max:explore"),
+    ]
     if all(a in stats and b in stats for a, b in mcts_pairs):
         outs = {a: get(a, "ce") > get(b, "ce") for a, b in mcts_pairs}
-        claim("Only MCTS CVaR beats its exploratory counterpart on CE (MCTS Mean and MCTS Max σ "
-              "do not)",
-              "; ".join(f"{PolicySpec.parse(a).label} CE {get(a, 'ce'):.2f} vs "
-                        f"{PolicySpec.parse(b).label} {get(b, 'ce'):.2f}" for a, b in mcts_pairs),
-              outs == {"mcts-mean": False, "mcts-cvar:alpha=0.8": True,
-                       "mcts-entropic-max": False})
+        claim(
+            "Only MCTS CVaR beats its exploratory counterpart on CE (MCTS Mean and MCTS Max σ "
+            "do not)",
+            "; ".join(
+                f"{PolicySpec.parse(a).label} CE {get(a, 'ce'):.2f} vs "
+                f"{PolicySpec.parse(b).label} {get(b, 'ce'):.2f}"
+                for a, b in mcts_pairs
+            ),
+            outs == {"mcts-mean": False, "mcts-cvar:alpha=0.8": True, "mcts-entropic-max": False},
+        )
         heur_best = max((p for p in PAPER_ORDER[:8] if p in stats), key=lambda p: get(p, "ce"))
         mcts_best = max((a for a, _ in mcts_pairs), key=lambda p: get(p, "ce"))
-        claim("The closed-form heuristics perform comparably to or better than the lander-belief "
-              "MCTS baselines (best heuristic CE ≥ best MCTS CE − 0.25)",
-              f"best heuristic {PolicySpec.parse(heur_best).label} CE {get(heur_best, 'ce'):.2f}; "
-              f"best MCTS {PolicySpec.parse(mcts_best).label} CE {get(mcts_best, 'ce'):.2f}",
-              get(heur_best, "ce") >= get(mcts_best, "ce") - 0.25)
+        claim(
+            "The closed-form heuristics perform comparably to or better than the lander-belief "
+            "MCTS baselines (best heuristic CE ≥ best MCTS CE − 0.25)",
+            f"best heuristic {PolicySpec.parse(heur_best).label} CE {get(heur_best, 'ce'):.2f}; "
+            f"best MCTS {PolicySpec.parse(mcts_best).label} CE {get(mcts_best, 'ce'):.2f}",
+            get(heur_best, "ce") >= get(mcts_best, "ce") - 0.25,
+        )
         heur_ms = np.mean([get(p, "step_ms_mean") for p in PAPER_ORDER[:8] if p in stats])
         mcts_ms = np.mean([get(a, "step_ms_mean") for a, _ in mcts_pairs])
-        claim("The heuristics are orders of magnitude faster than MCTS (≥ 10× per decision)",
-              f"heuristics {heur_ms:.4f} ms, MCTS {mcts_ms:.3f} ms per decision "
-              f"(ratio {mcts_ms / heur_ms:.0f}×)", mcts_ms / heur_ms >= 10)
+        claim(
+            "The heuristics are orders of magnitude faster than MCTS (≥ 10× per decision)",
+            f"heuristics {heur_ms:.4f} ms, MCTS {mcts_ms:.3f} ms per decision "
+            f"(ratio {mcts_ms / heur_ms:.0f}×)",
+            bool(mcts_ms / heur_ms >= 10),
+        )
     gaps = gap_rows(evals, report.beta)
     if not gaps.empty and not gaps["Oracle P1"].isna().all():
         g = gaps.set_index(["k", "sigma_noise"])
-        inc_k = all(g.loc[(0.0, s), "Oracle CE"] < g.loc[(15.0, s), "Oracle CE"]
-                    for s in (0.5, 2.0, 5.0) if (0.0, s) in g.index and (15.0, s) in g.index)
-        inc_s = all(g.loc[(k, 0.5), "Oracle CE"] < g.loc[(k, 5.0), "Oracle CE"]
-                    for k in (0.0, 4.0, 15.0) if (k, 0.5) in g.index and (k, 5.0) in g.index)
-        claim("The gap to MCTS Oracle grows with k at fixed σ (CE, k = 0 → 15)",
-              ", ".join(f"σ={s:g}: {_fmt(g['Oracle CE'].get((0.0, s)))} → "
-                        f"{_fmt(g['Oracle CE'].get((15.0, s)))}" for s in (0.5, 2.0, 5.0)),
-              inc_k)
-        claim("The gap to MCTS Oracle grows with σ_noise at fixed k (CE, σ = 0.5 → 5)",
-              ", ".join(f"k={k:g}: {_fmt(g['Oracle CE'].get((k, 0.5)))} → "
-                        f"{_fmt(g['Oracle CE'].get((k, 5.0)))}" for k in (0.0, 4.0, 15.0)),
-              inc_s)
+        inc_k = all(
+            g.loc[(0.0, s), "Oracle CE"] < g.loc[(15.0, s), "Oracle CE"]
+            for s in (0.5, 2.0, 5.0)
+            if (0.0, s) in g.index and (15.0, s) in g.index
+        )
+        inc_s = all(
+            g.loc[(k, 0.5), "Oracle CE"] < g.loc[(k, 5.0), "Oracle CE"]
+            for k in (0.0, 4.0, 15.0)
+            if (k, 0.5) in g.index and (k, 5.0) in g.index
+        )
+        claim(
+            "The gap to MCTS Oracle grows with k at fixed σ (CE, k = 0 → 15)",
+            ", ".join(
+                f"σ={s:g}: {_fmt(g['Oracle CE'].get((0.0, s)))} → "
+                f"{_fmt(g['Oracle CE'].get((15.0, s)))}"
+                for s in (0.5, 2.0, 5.0)
+            ),
+            inc_k,
+        )
+        claim(
+            "The gap to MCTS Oracle grows with σ_noise at fixed k (CE, σ = 0.5 → 5)",
+            ", ".join(
+                f"k={k:g}: {_fmt(g['Oracle CE'].get((k, 0.5)))} → "
+                f"{_fmt(g['Oracle CE'].get((k, 5.0)))}"
+                for k in (0.0, 4.0, 15.0)
+            ),
+            inc_s,
+        )
         worst = g["Oracle P1"].idxmax()
-        claim("The largest gap (P1, to MCTS Oracle) is at k=15, σ=5",
-              f"largest P1 gap {g['Oracle P1'].max():.2f} at ({worst[0]:g}, {worst[1]:g})",
-              tuple(worst) == HEADLINE)
+        claim(
+            "The largest gap (P1, to MCTS Oracle) is at k=15, σ=5",
+            f"largest P1 gap {g['Oracle P1'].max():.2f} at ({worst[0]:g}, {worst[1]:g})",
+            tuple(worst) == HEADLINE,
+        )
     sweep = alpha_table(tuning, report.beta)
     if not sweep.empty and sweep["k"].nunique() >= 2:
         best = sweep.loc[sweep.groupby(["k", "mode"])["P1"].idxmax()]
         by_mode = best.groupby("mode")["alpha"].nunique()
-        claim("The best tail-performing CVaR α is regime-dependent (differs between k=7 and "
-              "k=15)",
-              "; ".join(f"k={r.k:g} {r.mode}: α={r.alpha:g} (P1 {r.P1:.2f})"
-                        for r in best.itertuples()),
-              bool((by_mode > 1).any()))
+        claim(
+            "The best tail-performing CVaR α is regime-dependent (differs between k=7 and k=15)",
+            "; ".join(
+                f"k={r.k:g} {r.mode}: α={r.alpha:g} (P1 {r.P1:.2f})" for r in best.itertuples()
+            ),
+            bool((by_mode > 1).any()),
+        )
         k15 = sweep[sweep["k"] == 15.0].pivot(index="alpha", columns="mode", values="P1")
         if {"greedy", "exploratory"} <= set(k15.columns):
             diff = (k15["exploratory"] - k15["greedy"]).dropna()
             mid = diff[(diff.index > 0.1) & (diff.index < 0.9)]
             high = diff[diff.index >= 0.9]
-            claim("At k=15 exploration improves P1 for intermediate α but degrades it for very "
-                  "large α",
-                  "expl − greedy P1: " + ", ".join(f"α={a:g}: {d:+.2f}" for a, d in diff.items()),
-                  bool((mid > 0).mean() > 0.5 and (high < 0).all()) if len(high) else None)
-    claim("Entropic tail selection is less sensitive to its tuning parameter than CVaR",
-          "β is fixed at 0.5 throughout (as in the paper); no β sweep was run", None)
+            claim(
+                "At k=15 exploration improves P1 for intermediate α but degrades it for very "
+                "large α",
+                "expl − greedy P1: " + ", ".join(f"α={a:g}: {d:+.2f}" for a, d in diff.items()),
+                bool((mid > 0).mean() > 0.5 and (high < 0).all()) if len(high) else None,
+            )
+    claim(
+        "Entropic tail selection is less sensitive to its tuning parameter than CVaR",
+        "β is fixed at 0.5 throughout (as in the paper); no β sweep was run",
+        None,
+    )
     report.add(
         "## (f) Claims of the paper, tested here\n\nDefaults are SPEC's; none was changed to "
         "make a claim hold.\n\n" + report.table(pd.DataFrame(claims), "claims")

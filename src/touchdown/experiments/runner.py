@@ -98,9 +98,7 @@ def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tu
         yield task, run_task(task)
 
 
-def _processes(
-    tasks: list[Task], workers: int, address: str | None
-) -> Iterator[tuple[Task, Any]]:
+def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
     with ProcessPoolExecutor(max_workers=workers) as pool:
         pending: dict[Future[pd.DataFrame], Task] = {}
         queue = iter(tasks)

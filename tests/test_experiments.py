@@ -1,0 +1,192 @@
+"""Experiment files, the runner's executors, kill-and-resume, and reports (SPEC §8)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from touchdown import TouchdownError, summarize
+from touchdown.experiments.config import load_experiment, parse_experiment
+from touchdown.experiments.report import write_report
+from touchdown.experiments.runner import (
+    TIMING_COLUMNS,
+    load_episodes,
+    plan_tasks,
+    run_experiment,
+)
+
+SMALL = {
+    "name": "small",
+    "params": {"rows": 12, "cols": 12, "z0": 10, "z_upd": 7},
+    "study": [
+        {
+            "name": "main",
+            "seed": 3,
+            "grids": 6,
+            "block": 3,
+            "k": [0, 15],
+            "sigma_noise": [5.0],
+            "policies": ["mean", "entropic-max:explore", "oracle-exact"],
+        }
+    ],
+}
+
+TOML = """
+name = "killable"
+[params]
+rows = 20
+cols = 20
+z0 = 20
+z_upd = 14
+[[study]]
+name = "main"
+seed = 5
+grids = 120
+block = 6
+k = [15]
+sigma_noise = [5.0]
+policies = ["mean", "mean:explore", "entropic-max", "entropic-max:explore",
+            "cvar:explore:alpha=0.25", "oracle-exact"]
+"""
+
+
+def _stable(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.drop(columns=list(TIMING_COLUMNS)).reset_index(drop=True)
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        ({"bogus": 1}, "unknown key 'bogus'"),
+        ({"params": {"rows": 0}}, "rows must be >= 1"),
+        ({"params": {"nope": 1}}, "unknown key 'nope' in [params]"),
+        ({"study": [{**SMALL["study"][0], "policies": ["mean", "teleport"]}]}, "teleport"),
+        ({"study": [{**SMALL["study"][0], "grids": 0}]}, "grids must be >= 1"),
+        ({"study": [{**SMALL["study"][0], "k": [-1]}]}, "k must be >= 0"),
+        ({"study": [{**SMALL["study"][0], "extra": 2}]}, "unknown key 'extra'"),
+        ({"study": [{**SMALL["study"][0], "role": "x"}]}, "role must be one of"),
+    ],
+)
+def test_bad_experiment_is_one_clear_error(change: dict, needle: str) -> None:
+    with pytest.raises(TouchdownError) as info:
+        parse_experiment({**SMALL, **change}, "exp.toml")
+    message = str(info.value)
+    assert needle in message
+    assert "\n" not in message
+
+
+def test_presets_load_and_cover_spec_products() -> None:
+    quick = load_experiment("quick")
+    assert [len(s.policies) for s in quick.studies] == [14]
+    assert quick.studies[0].regimes == [(15.0, 5.0)] and quick.studies[0].grids == 200
+    paper = load_experiment("paper")
+    heuristics = paper.studies[0]
+    assert len(heuristics.regimes) == 30 and heuristics.grids == 1000
+    roles = {s.name: s.role for s in paper.studies}
+    assert roles["alpha-sweep"] == "tuning" and roles["lambda-sweep"] == "tuning"
+    assert all(s.seed != 0 for s in paper.studies if s.role == "tuning")
+
+
+def test_executors_and_worker_counts_give_identical_tables(tmp_path: Path) -> None:
+    experiment = parse_experiment(SMALL, "small")
+    tables = []
+    for executor, workers in (("serial", 1), ("processes", 2), ("processes", 1)):
+        out = tmp_path / f"{executor}{workers}"
+        run_experiment(experiment, out, executor=executor, workers=workers, progress=False)
+        tables.append(_stable(load_episodes(out)))
+    assert len(tables[0]) == 2 * 6 * 3
+    for other in tables[1:]:
+        pd.testing.assert_frame_equal(tables[0], other)
+
+
+def test_dask_local_cluster_gives_the_same_table(tmp_path: Path) -> None:
+    pytest.importorskip("dask.distributed")
+    experiment = parse_experiment(SMALL, "small")
+    run_experiment(experiment, tmp_path / "serial", executor="serial", progress=False)
+    run_experiment(experiment, tmp_path / "dask", executor="dask", workers=2, progress=False)
+    pd.testing.assert_frame_equal(
+        _stable(load_episodes(tmp_path / "serial")), _stable(load_episodes(tmp_path / "dask"))
+    )
+
+
+def test_existing_results_need_resume(tmp_path: Path) -> None:
+    experiment = parse_experiment(SMALL, "small")
+    run_experiment(experiment, tmp_path, executor="serial", progress=False)
+    with pytest.raises(TouchdownError, match="--resume"):
+        run_experiment(experiment, tmp_path, executor="serial", progress=False)
+    other = experiment.with_grids(3)
+    with pytest.raises(TouchdownError, match="different experiment"):
+        run_experiment(other, tmp_path, executor="serial", progress=False, resume=True)
+
+
+def test_sigkill_midway_then_resume_loses_and_doubles_nothing(tmp_path: Path) -> None:
+    spec = tmp_path / "exp.toml"
+    spec.write_text(TOML)
+    total = len(plan_tasks(load_experiment(spec)))
+    killed = tmp_path / "killed"
+    command = [
+        sys.executable, "-m", "touchdown.cli", "run", str(spec), "--out", str(killed),
+        "--executor", "serial",
+    ]  # fmt: skip
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    shards = killed / "episodes"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if shards.is_dir() and len(list(shards.glob("*.parquet"))) >= 2:
+            break
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = len(list(shards.glob("*.parquet")))
+    assert 2 <= done < total, "the kill must land midway for this test to mean anything"
+    subprocess.run([*command, "--resume"], check=True, capture_output=True)
+    assert not list(shards.glob(".*tmp"))
+    resumed = load_episodes(killed)
+    whole = tmp_path / "whole"
+    run_experiment(load_experiment(spec), whole, executor="processes", workers=2, progress=False)
+    uninterrupted = load_episodes(whole)
+    assert len(resumed) == len(uninterrupted) == 120 * 6
+    assert not resumed.duplicated(["k", "sigma_noise", "grid", "policy"]).any()
+    pd.testing.assert_frame_equal(_stable(resumed), _stable(uninterrupted))
+
+
+def test_report_is_built_from_the_stored_rows(tmp_path: Path) -> None:
+    data = {
+        **SMALL,
+        "study": [
+            {**SMALL["study"][0], "k": [0, 15], "sigma_noise": [2.0, 5.0], "grids": 20,
+             "block": 10,
+             "policies": ["mean", "mean:explore", "entropic-cell", "entropic-cell:explore",
+                          "entropic-max", "entropic-max:explore", "cvar:alpha=0.8",
+                          "cvar:explore:alpha=0.25", "oracle-exact"]},
+            {"name": "alpha", "role": "tuning", "seed": 9, "grids": 10, "k": [7, 15],
+             "sigma_noise": [5.0],
+             "policies": ["cvar:alpha=0.2", "cvar:alpha=0.9", "cvar:explore:alpha=0.2",
+                          "cvar:explore:alpha=0.9"]},
+        ],
+    }  # fmt: skip
+    run_experiment(parse_experiment(data, "r"), tmp_path, executor="serial", progress=False)
+    path = write_report(tmp_path)
+    text = path.read_text()
+    for heading in ("## (a)", "## (b)", "## (c)", "## (d)", "## (e)", "## (f)"):
+        assert heading in text
+    for name in ("primary", "alpha_sweep", "heatmap_gain", "heatmap_ce_gap"):
+        assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 10_000
+        assert (tmp_path / "figures" / f"{name}.pdf").is_file()
+    primary = pd.read_csv(tmp_path / "tables" / "primary.csv")
+    rows = load_episodes(tmp_path)
+    mean_rows = rows[(rows["k"] == 15) & (rows["sigma_noise"] == 5) & (rows["policy"] == "mean")]
+    expected = summarize(mean_rows["landing_value"].to_numpy(), 0.5)
+    got = primary[primary["policy"] == "mean"].iloc[0]
+    assert np.isclose(got["ce"], expected.ce) and np.isclose(got["p1"], expected.p1)
+    assert (tmp_path / "tables" / "claims.tex").read_text().startswith("\\begin{tabular}")
+    gap = pd.read_csv(tmp_path / "tables" / "gap.csv")
+    assert (gap["Exact CE"] >= 0).all()  # nothing beats oracle-exact

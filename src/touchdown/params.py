@@ -8,9 +8,11 @@ from typing import Any
 
 from touchdown.errors import TouchdownError
 
-#: λ_explore chosen by the SPEC §8 tuning protocol (tuning base seed 1, not the
-#: evaluation seed); the sweep that chose it is in ``docs/results/tuning.md``.
-TUNED_LAMBDA_EXPLORE = 0.001
+#: λ_explore chosen by the SPEC §8 tuning protocol: the highest CE averaged over the four
+#: exploratory policies and the regimes (k, σ_noise) ∈ {4, 15} × {2, 5}, on 500 tuning grids
+#: of base seed 1 (evaluation uses seed 0). The sweep is the "Tuning of λ_explore" section of
+#: ``docs/results/REPORT.md`` (study ``lambda-sweep`` of the ``paper`` preset).
+TUNED_LAMBDA_EXPLORE = 0.03
 
 
 @dataclass(frozen=True)

@@ -45,20 +45,29 @@ def _move(cell: int, action: int, rows: int, cols: int) -> int:
 
 @njit(cache=True)
 def _step_toward(cell: int, target: int, rows: int, cols: int) -> int:
-    """The action whose next cell is nearest (squared Euclidean) to ``target``; first wins (§5)."""
-    ti = target // cols
-    tj = target % cols
-    best = -1
-    best_d = np.iinfo(np.int64).max
-    for a in range(5):
-        nxt = _move(cell, a, rows, cols)
-        di = nxt // cols - ti
-        dj = nxt % cols - tj
-        d = di * di + dj * dj
-        if d < best_d:
-            best_d = d
-            best = a
-    return best
+    """The action whose next cell is nearest (squared Euclidean) to ``target``; first wins (§5).
+
+    Closed form of that argmin: off the target, the move along the axis of the larger offset
+    (rows first on a tie: up/down precede left/right); on the target, the first saturated
+    move if the cell is on an edge, else ``none``.
+    """
+    di = target // cols - cell // cols
+    dj = target % cols - cell % cols
+    if di == 0 and dj == 0:
+        i = cell // cols
+        j = cell % cols
+        if i == 0:
+            return 0
+        if i == rows - 1:
+            return 1
+        if j == 0:
+            return 2
+        if j == cols - 1:
+            return 3
+        return _NONE
+    if abs(di) >= abs(dj):
+        return 0 if di < 0 else 1
+    return 2 if dj < 0 else 3
 
 
 @njit(cache=True)
@@ -296,6 +305,62 @@ def _belief_target(
 
 
 @njit(cache=True)
+def _sorted_target(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    root_score: np.ndarray,
+    order: np.ndarray,
+    stamp: np.ndarray,
+    changed: np.ndarray,
+    counter: np.ndarray,
+) -> int:
+    """:func:`_belief_target` for a cell-local score, without scanning the whole reachable set.
+
+    Cells changed in this iteration are scored on the current belief; every other cell still
+    has its root score, and those are visited in decreasing root score (``order``), stopping
+    once a root score falls below the best objective (objective ≤ score since λ·d ≥ 0).
+    """
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = -1
+    it = counter[1]
+    for k in range(counter[0]):
+        idx = changed[k]
+        d = abs(idx // cols - ci) + abs(idx % cols - cj)
+        if d > alt:
+            continue
+        v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
+        if v > best or (v == best and idx < target):
+            best = v
+            target = idx
+    for k in range(order.shape[0]):
+        idx = order[k]
+        if root_score[idx] < best:
+            break
+        if stamp[idx] == it:
+            continue
+        d = abs(idx // cols - ci) + abs(idx % cols - cj)
+        if d > alt:
+            continue
+        v = root_score[idx] - lam * float(d)
+        if v > best or (v == best and idx < target):
+            best = v
+            target = idx
+    if target < 0:
+        return cell
+    return target
+
+
+@njit(cache=True)
 def _sense(
     mu: np.ndarray,
     sigma: np.ndarray,
@@ -315,11 +380,16 @@ def _sense(
     log_sigma: np.ndarray,
     n_log: int,
     skip: np.ndarray,
+    stamp: np.ndarray,
+    changed: np.ndarray,
+    counter: np.ndarray,
 ) -> int:
     """§3 sensing at (cell, alt) with the true refinement, logging every changed cell.
 
     ``skip[alt]`` marks altitudes known to change nothing (w = 0 on a belief that is still
-    the prior, see :func:`search_blackbox`). Returns the new length of the undo log.
+    the prior, see :func:`search_blackbox`). A cell changed for the first time in iteration
+    ``counter[1]`` gets that stamp and is appended to ``changed`` (``counter[0]`` entries).
+    Returns the new length of the undo log.
     """
     if skip[alt]:
         return n_log
@@ -336,6 +406,10 @@ def _sense(
         m = prior[idx] + w * refinement[idx]
         s = min(sigma[idx], s_new)
         if m != mu[idx] or s != sigma[idx]:
+            if stamp[idx] != counter[1]:
+                stamp[idx] = counter[1]
+                changed[counter[0]] = idx
+                counter[0] += 1
             log_idx[n_log] = idx
             log_mu[n_log] = mu[idx]
             log_sigma[n_log] = sigma[idx]
@@ -353,32 +427,28 @@ def _footprint_target(
     cell: int,
     alt: int,
     target: int,
-    rows: int,
     cols: int,
     lam: float,
     coef: float,
     half_beta: float,
-    off_ptr: np.ndarray,
-    off_di: np.ndarray,
-    off_dj: np.ndarray,
+    log_idx: np.ndarray,
+    first: int,
+    last: int,
 ) -> int:
-    """The greedy target after sensing F(cell, alt), given that ``target`` was the argmax
-    before the step and its score did not drop: only footprint cells can overtake it.
+    """The greedy target after a sensing step, given that ``target`` was the argmax before the
+    step and its score did not drop: only the cells this sensing changed (undo-log entries
+    ``first`` to ``last``) can overtake it; every other cell's objective rose by at most λ.
     """
     ci = cell // cols
     cj = cell % cols
     best = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0) - lam * float(
         abs(target // cols - ci) + abs(target % cols - cj)
     )
-    for k in range(off_ptr[alt], off_ptr[alt + 1]):
-        i = ci + off_di[k]
-        j = cj + off_dj[k]
-        if i < 0 or i >= rows or j < 0 or j >= cols:
-            continue
-        d = abs(i - ci) + abs(j - cj)
+    for k in range(first, last):
+        idx = log_idx[k]
+        d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        idx = i * cols + j
         v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
         if v > best or (v == best and idx < target):
             best = v
@@ -458,14 +528,24 @@ def search_blackbox(
     log_mu = np.empty(capacity, dtype=np.float64)
     log_sigma = np.empty(capacity, dtype=np.float64)
     local = kind < KIND_ENTROPIC_MAX
+    n_cells = rows * cols
+    root_score = np.empty(n_cells, dtype=np.float64)
+    for idx in range(n_cells):
+        root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
+    order = np.argsort(-root_score, kind="mergesort")
+    stamp = np.full(n_cells, -1, dtype=np.int64)
+    changed = np.empty(n_cells, dtype=np.int64)
+    counter = np.zeros(2, dtype=np.int64)  # [cells changed in this iteration, iteration]
     node_cell[0] = root
     node_alt[0] = z
     n_nodes = 1
-    for _ in range(iterations):
+    for it in range(iterations):
         node = 0
         depth = 0
         lateral = 0
         n_log = 0
+        counter[0] = 0
+        counter[1] = it
         while node_alt[node] > 0:
             a = _select(node, child, visits, q, total, c_uct)
             path_node[depth] = node
@@ -502,13 +582,37 @@ def search_blackbox(
                     log_sigma,
                     n_log,
                     skip,
+                    stamp,
+                    changed,
+                    counter,
                 )
             if expanded:
                 break
         cell = node_cell[node]
         alt = node_alt[node]
         if alt > 0:
-            target = _belief_target(kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta)
+            if local:
+                target = _sorted_target(
+                    kind,
+                    mu,
+                    sigma,
+                    cell,
+                    alt,
+                    rows,
+                    cols,
+                    lam,
+                    coef,
+                    half_beta,
+                    root_score,
+                    order,
+                    stamp,
+                    changed,
+                    counter,
+                )
+            else:
+                target = _belief_target(
+                    kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
+                )
             while alt > 0:
                 a = _step_toward(cell, target, rows, cols)
                 if a != _NONE:
@@ -517,6 +621,7 @@ def search_blackbox(
                 alt -= 1
                 if alt == 0:
                     break
+                first = n_log
                 if local:
                     before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
                 n_log = _sense(
@@ -538,6 +643,9 @@ def search_blackbox(
                     log_sigma,
                     n_log,
                     skip,
+                    stamp,
+                    changed,
+                    counter,
                 )
                 if local:
                     after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
@@ -549,18 +657,31 @@ def search_blackbox(
                             cell,
                             alt,
                             target,
+                            cols,
+                            lam,
+                            coef,
+                            half_beta,
+                            log_idx,
+                            first,
+                            n_log,
+                        )
+                    else:
+                        target = _sorted_target(
+                            kind,
+                            mu,
+                            sigma,
+                            cell,
+                            alt,
                             rows,
                             cols,
                             lam,
                             coef,
                             half_beta,
-                            off_ptr,
-                            off_di,
-                            off_dj,
-                        )
-                    else:
-                        target = _belief_target(
-                            kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
+                            root_score,
+                            order,
+                            stamp,
+                            changed,
+                            counter,
                         )
                 else:
                     target = _belief_target(

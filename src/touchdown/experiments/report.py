@@ -525,6 +525,20 @@ def _fmt(value: float) -> str:
     )
 
 
+def tuned_greedy_cvar(tuning: pd.DataFrame, beta: float, present: set[str]) -> str:
+    """Greedy CVaR at the α the tuning sweep chose for k = 15 (best CE), if it was evaluated;
+    otherwise the paper's ``cvar:alpha=0.8``.
+    """
+    sweep = alpha_table(tuning, beta)
+    if sweep.empty:
+        return "cvar:alpha=0.8"
+    greedy = sweep[(sweep["k"] == HEADLINE[0]) & (sweep["mode"] == "greedy")]
+    if greedy.empty:
+        return "cvar:alpha=0.8"
+    key = PolicySpec("cvar", alpha=float(greedy.loc[greedy["CE"].idxmax(), "alpha"])).key
+    return key if key in present else "cvar:alpha=0.8"
+
+
 def claims_product(
     report: Report, evals: pd.DataFrame, tuning: pd.DataFrame, headline: pd.DataFrame | None
 ) -> None:
@@ -545,11 +559,12 @@ def claims_product(
         return float(stats[policy][metric]) if policy in stats else math.nan
 
     risk_expl = ["entropic-cell:explore", "entropic-max:explore", "cvar:explore:alpha=0.25"]
-    needed = ["mean", *risk_expl, "cvar:alpha=0.8"]
+    tuned_cvar = tuned_greedy_cvar(tuning, report.beta, set(stats))
+    needed = ["mean", *risk_expl, tuned_cvar]
     if all(p in stats for p in needed):
         beats = {
             p: (get(p, "p1") > get("mean", "p1"), get(p, "ce") > get("mean", "ce"))
-            for p in [*risk_expl, "cvar:alpha=0.8"]
+            for p in [*risk_expl, tuned_cvar]
         }
         nums = (
             "; ".join(
@@ -559,8 +574,8 @@ def claims_product(
             + f"; Mean: P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}"
         )
         claim(
-            "At k=15, σ=5 every exploratory risk-averse policy and tuned CVaR beat Mean on "
-            "P1 and CE",
+            "At k=15, σ=5 every exploratory risk-averse policy and CVaR at its tuned α beat "
+            "Mean on P1 and CE",
             nums,
             all(a and b for a, b in beats.values()),
         )

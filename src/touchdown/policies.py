@@ -193,3 +193,14 @@ from touchdown.mcts import build_mcts_policy as _build_mcts_policy  # noqa: E402
 
 for _variant in _MCTS_VARIANTS:
     register_policy(f"mcts-{_variant}", _build_mcts_policy)
+
+#: The five MCTS policies of the paper's figures (SPEC §6, §8).
+MCTS_POLICIES: tuple[str, ...] = (
+    "mcts-mean",
+    "mcts-cvar:alpha=0.8",
+    "mcts-entropic-max",
+    "mcts-oracle",
+    "mcts-blackbox",
+)
+#: The paper's 13 policies in its figure order, then the exact oracle (SPEC §8).
+PAPER_POLICIES: tuple[str, ...] = (*HEURISTIC_POLICIES, *MCTS_POLICIES, "oracle-exact")

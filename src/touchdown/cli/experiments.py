@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import click
 
@@ -11,6 +13,8 @@ from touchdown.cli import cli
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, Experiment, load_experiment
 from touchdown.experiments.runner import EXECUTORS, estimate_seconds, plan_tasks, run_experiment
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 _executor = click.option(
     "--executor",
@@ -32,6 +36,13 @@ _grids = click.option(
 _out = click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Output folder OUT."
 )
+
+
+def _run_options(fn: F) -> F:
+    """The options shared by ``run`` and ``reproduce``."""
+    for option in (_address, _resume, _workers, _executor, _grids, _out):
+        fn = option(fn)
+    return fn
 
 
 def _run(
@@ -63,12 +74,7 @@ def _run(
 
 @cli.command()
 @click.argument("experiment")
-@_out
-@_grids
-@_executor
-@_workers
-@_resume
-@_address
+@_run_options
 def run(
     experiment: str,
     out: str,
@@ -102,12 +108,7 @@ def report(out: str) -> None:
     show_default=True,
     help="Which preset to reproduce.",
 )
-@_out
-@_grids
-@_executor
-@_workers
-@_resume
-@_address
+@_run_options
 def reproduce(
     preset: str,
     out: str,

@@ -8,8 +8,10 @@ from typing import Any, TypeVar
 
 import click
 
+from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
+from touchdown.terrain import Terrain, load_terrain
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -140,3 +142,31 @@ def pop_policy(kwargs: dict[str, Any]) -> PolicySpec:
     if explore:
         given["explore"] = True
     return spec.with_(**given) if given else spec
+
+
+def terrain_option(fn: F) -> F:
+    """Add the required ``--terrain FILE.npz`` option (passed as ``terrain_file``)."""
+    return click.option(
+        "--terrain",
+        "terrain_file",
+        type=click.Path(dir_okay=False),
+        required=True,
+        help="Terrain file (.npz) to land on.",
+    )(fn)
+
+
+def load_problem(terrain_file: str, kwargs: dict[str, Any]) -> tuple[Terrain, Params]:
+    """Load the terrain file and fit the problem options to it (§9).
+
+    The grid shape is the file's (a different ``--rows``/``--cols`` is refused); options given
+    on the command line override the file's ``start`` and ``sigma_noise``.
+    """
+    changes, explicit = pop_problem(kwargs)
+    land = load_terrain(terrain_file)
+    for name, size in (("rows", land.shape[0]), ("cols", land.shape[1])):
+        if name in changes and changes[name] != size:
+            raise TouchdownError(
+                f"--{name} {changes[name]} does not match the terrain file's {size} {name}"
+            )
+    fitted = {**changes, "rows": land.shape[0], "cols": land.shape[1]}
+    return land, land.params_for(Params(**fitted), explicit)

@@ -9,7 +9,14 @@ import click
 import pandas as pd
 
 from touchdown.cli import cli
-from touchdown.cli.options import policy_options, pop_policy, pop_problem, problem_options
+from touchdown.cli.options import (
+    load_problem,
+    policy_options,
+    pop_policy,
+    pop_problem,
+    problem_options,
+    terrain_option,
+)
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.policies import HEURISTIC_POLICIES, LABELS, PolicySpec, policy_names
@@ -19,7 +26,6 @@ from touchdown.terrain import (
     PRIOR_GENERATORS,
     REFINEMENT_GENERATORS,
     Terrain,
-    load_terrain,
     make_terrain,
     save_terrain,
 )
@@ -68,22 +74,14 @@ def terrain(seed: int, grid: int, out: str, prior: str, refinement: str, **kwarg
 
 
 @cli.command()
-@click.option(
-    "--terrain",
-    "terrain_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="Terrain file (.npz) to land on.",
-)
+@terrain_option
 @policy_options
 @problem_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (SPEC §9).")
 def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     """Run one episode of one policy on a terrain file."""
     spec = pop_policy(kwargs)
-    changes, explicit = pop_problem(kwargs)
-    land = load_terrain(terrain_file)
-    params = land.params_for(Params(**_fit_start(changes, land)), explicit)
+    land, params = load_problem(terrain_file, kwargs)
     record = run_episode(spec, land, params)
     if as_json:
         click.echo(json.dumps(record.to_json()))
@@ -93,11 +91,6 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     click.echo(f"landing value {record.landing_value:.4f}")
     click.echo(f"lateral moves {record.lateral_moves}")
     click.echo(f"actions       {' '.join(record.action_names)}")
-
-
-def _fit_start(changes: dict[str, Any], land: Terrain) -> dict[str, Any]:
-    """Problem changes with the terrain's shape, so a given start is checked on that grid."""
-    return {**changes, "rows": land.shape[0], "cols": land.shape[1]}
 
 
 def parse_policies(text: str) -> list[PolicySpec]:

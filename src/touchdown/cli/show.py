@@ -7,20 +7,18 @@ from typing import Any
 import click
 
 from touchdown.cli import cli
-from touchdown.cli.options import policy_options, pop_policy, pop_problem, problem_options
-from touchdown.params import Params
+from touchdown.cli.options import (
+    load_problem,
+    policy_options,
+    pop_policy,
+    problem_options,
+    terrain_option,
+)
 from touchdown.simulate import run_episode
-from touchdown.terrain import load_terrain
 
 
 @cli.command()
-@click.option(
-    "--terrain",
-    "terrain_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="Terrain file (.npz) to land on.",
-)
+@terrain_option
 @click.option(
     "--out",
     type=click.Path(dir_okay=False),
@@ -47,11 +45,7 @@ def show(terrain_file: str, out: str, fps: float, **kwargs: Any) -> None:
 
     check_picture_path(out)  # refuse a bad name before running anything
     spec = pop_policy(kwargs)
-    changes, explicit = pop_problem(kwargs)
-    land = load_terrain(terrain_file)
-    params = land.params_for(
-        Params(**{**changes, "rows": land.shape[0], "cols": land.shape[1]}), explicit
-    )
+    land, params = load_problem(terrain_file, kwargs)
     record = run_episode(spec, land, params)
     save_episode_picture(record, land, params, out, title=f"policy {spec.label}", fps=fps)
     click.echo(

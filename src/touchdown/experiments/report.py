@@ -25,28 +25,13 @@ import pandas as pd  # noqa: E402
 from touchdown.experiments.runner import load_episodes  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
 from touchdown.plots import is_reference, primary_figure  # noqa: E402
-from touchdown.policies import PolicySpec  # noqa: E402
+from touchdown.policies import PAPER_POLICIES, PolicySpec  # noqa: E402
 from touchdown.sweep import summary_table  # noqa: E402
 
 HEADLINE = (15.0, 5.0)
 GAP_REGIMES = [(k, s) for k in (0.0, 4.0, 15.0) for s in (0.5, 2.0, 5.0)]
 #: The paper's figure order: 8 heuristics, 5 MCTS, then the exact oracle.
-PAPER_ORDER = (
-    "mean",
-    "mean:explore",
-    "entropic-cell",
-    "entropic-cell:explore",
-    "entropic-max",
-    "entropic-max:explore",
-    "cvar:alpha=0.8",
-    "cvar:explore:alpha=0.25",
-    "mcts-mean",
-    "mcts-cvar:alpha=0.8",
-    "mcts-entropic-max",
-    "mcts-oracle",
-    "mcts-blackbox",
-    "oracle-exact",
-)
+PAPER_ORDER = PAPER_POLICIES
 REFERENCE_KEYS = ("mcts-oracle", "mcts-blackbox", "oracle-exact")
 
 

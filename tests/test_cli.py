@@ -153,6 +153,12 @@ def _bad_cases(tmp_path, terrain_file):
             ["terrain", "--seed", 1, "--out", tmp_path / "x.npz", *SMALL, "--start", 0, 11],
             "start",
         ),
+        "rows contradict the file": (
+            ["episode", "--terrain", terrain_file, "--policy", "mean", "--rows", 99],
+            "--rows 99",
+        ),
+        "unknown experiment": (["run", "nowhere.toml", "--out", tmp_path / "o"], "nowhere"),
+        "report of an empty folder": (["report", tmp_path], "no episode shards"),
     }
 
 
@@ -168,6 +174,9 @@ CASES = [
     "alpha not a number",
     "bad policy option",
     "terrain start outside grid",
+    "rows contradict the file",
+    "unknown experiment",
+    "report of an empty folder",
 ]
 
 

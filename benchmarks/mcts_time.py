@@ -1,7 +1,8 @@
 """Per-decision time of the five UCT baselines (SPEC §6, §7), JIT and CLI cold-start costs, and
 a side-by-side with pomdp-py's POUCT on the same oracle problem.
 
-Run: ``.venv/bin/python benchmarks/mcts_time.py [--episodes 20] [--pomdp-decisions 10]``.
+Run: ``.venv/bin/python benchmarks/mcts_time.py [--episodes 20] [--pomdp-decisions 10]
+[--variants blackbox]``.
 Prints tables; asserts nothing.
 """
 
@@ -27,15 +28,15 @@ VARIANTS = ("mean", "cvar", "entropic-max", "oracle", "blackbox")
 TARGET_MS = {"blackbox": 6.0}
 
 
-def decision_times(episodes: int, params: Params) -> None:
+def decision_times(episodes: int, params: Params, variants: tuple[str, ...] = VARIANTS) -> None:
     # warm the compiled kernels (loaded from numba's cache) outside the timings
     warm = make_terrain(params, 999, 0)
-    for v in VARIANTS:
+    for v in variants:
         run_episode(f"mcts-{v}:iterations=5", warm, params)
     print(f"## Decision time at 700 iterations ({episodes} episodes x z0={params.z0} decisions,")
     print(f"## {params.rows}x{params.cols}, k={params.k:g}, sigma_noise={params.sigma_noise:g})")
     print(f"{'policy':<20}{'mean ms':>10}{'median ms':>11}{'p95 ms':>9}{'target':>9}  ok")
-    for v in VARIANTS:
+    for v in variants:
         ms: list[float] = []
         for g in range(episodes):
             terrain = make_terrain(params, 0, g)
@@ -231,10 +232,22 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--pomdp-decisions", type=int, default=10)
     parser.add_argument("--skip-cold", action="store_true", help="skip the JIT/CLI section")
+    parser.add_argument(
+        "--variants",
+        default=",".join(VARIANTS),
+        help="comma-separated MCTS variants to time (e.g. 'blackbox'); the JIT/CLI and "
+        "pomdp-py sections run only with all five",
+    )
     args = parser.parse_args()
+    variants = tuple(v for v in args.variants.split(",") if v)
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variants {unknown} (known: {', '.join(VARIANTS)})")
     params = Params()
     print(f"load average at start: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    decision_times(args.episodes, params)
+    decision_times(args.episodes, params, variants)
+    if set(variants) != set(VARIANTS):
+        return
     if not args.skip_cold:
         jit_and_cli()
     pomdp_py_comparison(params, args.pomdp_decisions)

@@ -151,3 +151,52 @@ def test_blackbox_refuses_an_uncompiled_score(monkeypatch):
         build_policy(PolicySpec("mcts-blackbox", score="custom"), SMALL, terrain)
     with pytest.raises(TouchdownError):
         MCTSSettings(iterations=0)
+
+
+@pytest.mark.parametrize("rollout_score", ["mean", "cvar", "entropic-cell"])
+def test_blackbox_matches_reference_on_a_belief_sensed_below_the_decision(rollout_score):
+    # σ0 below σ_new of the simulated altitudes: the lazy belief of the cell-local kernel does
+    # not apply to σ (cvar, entropic-cell fall back to the eager kernel; mean ignores σ)
+    terrain = make_terrain(SMALL, 11, 4)
+    settings = MCTSSettings(iterations=250, rollout_score=rollout_score)
+    policy = MCTSPolicy("blackbox", SMALL, terrain, settings)
+    belief = _decision_belief(terrain, SMALL, (3, 3), 1)
+    sense(belief, terrain, (2, 4), 2, SMALL)
+    for cell, z in (((3, 3), 6), ((2, 4), 5), ((5, 5), 3)):
+        lazy = policy._lazy_belief(belief.sigma.ravel(), z, *SMALL.shape)
+        assert lazy == (rollout_score == "mean")
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search("blackbox", belief, cell, z, SMALL, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("rollout_score", ["mean", "cvar", "evar", "entropic-cell"])
+def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_score, monkeypatch):
+    # the paper-size descent, where the lazy kernel's shortcuts (rollout memo above z_upd,
+    # cached footprint bests, bounded target search) all fire; the eager kernel senses and
+    # restores the belief cell by cell
+    from touchdown.mcts import search
+
+    params = Params()
+    terrain = make_terrain(params, 0, 3)
+    policy = MCTSPolicy("blackbox", params, terrain, MCTSSettings(rollout_score=rollout_score))
+    lazy, eager = search.search_blackbox_local, search.search_blackbox
+    belief = Belief.initial(terrain, params)
+    cell = params.start_cell
+    for z in range(params.z0, 0, -1):
+        sense(belief, terrain, cell, z, params)
+        if z in (30, 24, 21, 17, 12, 6, 3):
+            assert policy._lazy_belief(belief.sigma.ravel(), z, *params.shape)
+            result = policy.search(belief, cell, z)
+            # the same call forced onto the eager kernel (it takes neither spans nor cache)
+            monkeypatch.setattr(
+                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26])
+            )
+            forced = policy.search(belief, cell, z)
+            monkeypatch.setattr(search, "search_blackbox_local", lazy)
+            assert forced.action == result.action
+            np.testing.assert_array_equal(forced.visits, result.visits)
+            np.testing.assert_array_equal(forced.q, result.q)
+        cell = (min(cell[0] + 1, params.rows - 1), cell[1])  # any descent path

@@ -74,6 +74,33 @@ def footprint_offsets(
     return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
 
 
+def footprint_spans(
+    off_ptr: NDArray[np.int64], off_di: NDArray[np.int64], off_dj: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The footprints of :func:`footprint_offsets` as row spans, for writing them row by row.
+
+    Returns ``(ptr, di, lo, hi)``: altitude z's footprint is the cells (i + di[k], j + dj) with
+    lo[k] ≤ dj ≤ hi[k], for k in ``ptr[z]:ptr[z + 1]``. Each row of a disc is one span.
+    """
+    ptr = [0]
+    all_di: list[int] = []
+    all_lo: list[int] = []
+    all_hi: list[int] = []
+    for z in range(len(off_ptr) - 1):
+        di = off_di[off_ptr[z] : off_ptr[z + 1]]
+        dj = off_dj[off_ptr[z] : off_ptr[z + 1]]
+        for row in np.unique(di):
+            cols = dj[di == row]
+            if not np.array_equal(cols, np.arange(cols.min(), cols.max() + 1)):
+                raise AssertionError(f"footprint row {row} at altitude {z} is not one span")
+            all_di.append(int(row))
+            all_lo.append(int(cols.min()))
+            all_hi.append(int(cols.max()))
+        ptr.append(len(all_di))
+    as_int = lambda v: np.asarray(v, dtype=np.int64)  # noqa: E731
+    return as_int(ptr), as_int(all_di), as_int(all_lo), as_int(all_hi)
+
+
 class MCTSPolicy:
     """A UCT baseline of §6: a fresh tree per decision, searched to touchdown.
 
@@ -124,8 +151,27 @@ class MCTSPolicy:
         else:
             self._coef = 0.0
         self._off_ptr, self._off_di, self._off_dj = footprint_offsets(p.z0, p.theta)
+        self._spans = footprint_spans(self._off_ptr, self._off_di, self._off_dj)
         self._weight = np.array([schedule(z, p.z_upd, p.k) for z in range(p.z0 + 1)])
         self._sigma_new = np.array([sigma_after(z, p) for z in range(p.z0 + 1)])
+        # footprint argmax per (cell, altitude), filled lazily by the search, kept per episode
+        n_keys = (p.z0 + 1) * p.rows * p.cols
+        self._fb_idx = np.full(n_keys, -1, dtype=np.int64)
+        self._fb_val = np.zeros(n_keys, dtype=np.float64)
+
+    def _lazy_belief(self, sigma: Array, z: int, rows: int, cols: int) -> bool:
+        """Whether :func:`search.search_blackbox_local` applies: a cell-local score, and every
+        footprint sensed at a simulated altitude alt < z ends at σ = σ_new(alt) exactly (σ0 is
+        nowhere below σ_new(alt) and σ_new does not rise as alt falls; the mean ignores σ).
+        """
+        if self._kind not in (search.KIND_MEAN, search.KIND_LINEAR, search.KIND_ENTROPIC_CELL):
+            return False
+        if self._fb_idx.shape[0] != (self.params.z0 + 1) * rows * cols:
+            return False
+        if self._kind == search.KIND_MEAN or z <= 1:
+            return True
+        sim = self._sigma_new[1:z]
+        return bool(np.all(np.diff(sim) >= 0.0)) and bool(sigma.min() >= sim.max())
 
     def search(self, belief: Belief, cell: tuple[int, int], z: int) -> SearchResult:
         """Run one decision's search and return the root statistics."""
@@ -143,27 +189,19 @@ class MCTSPolicy:
                 np.all(sigma <= p.sigma_noise)
             )
             skip = (self._weight == 0.0) & pristine
-            action, q, n = search.search_blackbox(
-                mu,
-                sigma,
-                self._prior,
-                self._refinement,
-                self._truth,
-                rows,
-                cols,
-                root,
-                z,
-                *args,
-                self._kind,
-                self._coef,
-                0.5 * p.beta,
-                self._off_ptr,
-                self._off_di,
-                self._off_dj,
-                self._weight,
-                self._sigma_new,
-                skip,
-            )
+            common = (mu, sigma, self._prior, self._refinement, self._truth, rows, cols, root, z)
+            score_args = (self._kind, self._coef, 0.5 * p.beta)
+            footprints = (self._off_ptr, self._off_di, self._off_dj)
+            if self._lazy_belief(sigma, z, rows, cols):
+                action, q, n = search.search_blackbox_local(
+                    *common, *args, *score_args, *footprints, *self._spans,
+                    self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val,
+                )  # fmt: skip
+            else:
+                action, q, n = search.search_blackbox(
+                    *common, *args, *score_args, *footprints,
+                    self._weight, self._sigma_new, skip,
+                )  # fmt: skip
         else:
             if self.variant == "oracle":
                 score = self._truth

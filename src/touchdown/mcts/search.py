@@ -16,6 +16,12 @@ Two kernels share the tree code:
   simulated step; a working copy of the root belief is edited in place and restored from an
   undo log at the end of each iteration. With a cell-local score only footprint cells change
   their score, so the rollout target is updated from the footprint alone.
+- :func:`search_blackbox_local` — the same search for a cell-local score on a descent, where
+  a sensed cell's belief is fixed by the lowest altitude that sensed it: the belief is kept
+  lazily as one altitude tag per cell (no undo log), the footprint's best cell is cached per
+  (cell, altitude), and rollouts that start on the root belief (above z_upd) are memoised.
+
+Both give the same actions, visits and Q as :mod:`touchdown.mcts.reference`.
 
 Everything is compiled with ``numba.njit(cache=True)``; nothing recompiles on a second run.
 """
@@ -457,6 +463,62 @@ def _footprint_target(
 
 
 @njit(cache=True)
+def _footprint_best(
+    kind: int,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    fb_idx: np.ndarray,
+    fb_val: np.ndarray,
+) -> int:
+    """First row-major argmax over F(cell, alt) ∩ R(cell, alt) of ρ − λ·d just after sensing
+    at (cell, alt); memoised in ``fb_idx``/``fb_val`` (key ``alt * rows * cols + cell``).
+
+    Right after that sensing every footprint cell holds μ = prior + w(alt)·Δ and
+    σ = σ_new(alt) whatever the path before (under the conditions of
+    :func:`search_blackbox_local`), so for a cell-local score the footprint's best objective
+    depends on (cell, alt) alone; the cache lives as long as the terrain. Returns the key.
+    """
+    key = alt * rows * cols + cell
+    if fb_idx[key] >= 0:
+        return key
+    ci = cell // cols
+    cj = cell % cols
+    w = weight[alt]
+    s = sigma_new[alt]
+    best = -np.inf
+    target = cell
+    for k in range(off_ptr[alt], off_ptr[alt + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        d = abs(off_di[k]) + abs(off_dj[k])
+        if d > alt:
+            continue
+        idx = i * cols + j
+        m = prior[idx] + w * refinement[idx]
+        v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
+        if v > best:
+            best = v
+            target = idx
+    fb_idx[key] = target
+    fb_val[key] = best
+    return key
+
+
+@njit(cache=True)
 def search_blackbox(
     mu0: np.ndarray,
     sigma0: np.ndarray,
@@ -509,6 +571,10 @@ def search_blackbox(
             while the root belief is still the prior with σ ≤ σ_noise (altitudes only fall
             along a path, so such a sensing writes μ = prior and leaves σ as it is).
 
+    A rollout that starts while the simulated belief is still the root belief (nothing
+    changed in the iteration so far, e.g. every step above z_upd) is a deterministic function
+    of its (cell, alt): its landing cell and lateral moves are memoised for the search.
+
     """
     n_max = _tree_capacity(iterations, z)
     child = np.full((n_max, 5), -1, dtype=np.int64)
@@ -536,6 +602,10 @@ def search_blackbox(
     stamp = np.full(n_cells, -1, dtype=np.int64)
     changed = np.empty(n_cells, dtype=np.int64)
     counter = np.zeros(2, dtype=np.int64)  # [cells changed in this iteration, iteration]
+    memo_land = np.full((z + 1) * n_cells, -1, dtype=np.int64)
+    memo_lat = np.empty((z + 1) * n_cells, dtype=np.int64)
+    pre_key = np.empty(z + 1, dtype=np.int64)
+    pre_lat = np.empty(z + 1, dtype=np.int64)
     node_cell[0] = root
     node_alt[0] = z
     n_nodes = 1
@@ -590,6 +660,17 @@ def search_blackbox(
                 break
         cell = node_cell[node]
         alt = node_alt[node]
+        n_pre = 0
+        if alt > 0 and n_log == 0:
+            key = alt * n_cells + cell
+            if memo_land[key] >= 0:
+                lateral += memo_lat[key]
+                cell = memo_land[key]
+                alt = 0
+            else:
+                pre_key[0] = key
+                pre_lat[0] = lateral
+                n_pre = 1
         if alt > 0:
             if local:
                 target = _sorted_target(
@@ -647,6 +728,11 @@ def search_blackbox(
                     changed,
                     counter,
                 )
+                if n_log == 0:
+                    # still the root belief: this state's rollout is a function of (cell, alt)
+                    pre_key[n_pre] = alt * n_cells + cell
+                    pre_lat[n_pre] = lateral
+                    n_pre += 1
                 if local:
                     after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
                     if after >= before:
@@ -687,6 +773,9 @@ def search_blackbox(
                     target = _belief_target(
                         kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
                     )
+        for k in range(n_pre):
+            memo_land[pre_key[k]] = cell
+            memo_lat[pre_key[k]] = lateral - pre_lat[k]
         g = truth[cell] - c_move * lateral
         for k in range(depth):
             n = path_node[k]
@@ -698,4 +787,323 @@ def search_blackbox(
             idx = log_idx[k]
             mu[idx] = log_mu[k]
             sigma[idx] = log_sigma[k]
+    return _root_action(q, visits), q[0].copy(), visits[0].copy()
+
+
+@njit(cache=True)
+def _tagged_score(
+    kind: int,
+    idx: int,
+    tag: np.ndarray,
+    base: int,
+    root_score: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    coef: float,
+    half_beta: float,
+) -> float:
+    """Score of a cell on the lazily sensed belief of :func:`search_blackbox_local`.
+
+    ``tag[idx] = base + alt`` when the cell's last sensing in this iteration was at ``alt``:
+    it then holds μ = prior + w(alt)·Δ and σ = σ_new(alt) (the same floating-point
+    expressions as :func:`_sense`); any older tag means the root belief's score.
+    """
+    t = tag[idx]
+    if t > base:
+        a = t - base
+        m = prior[idx] + weight[a] * refinement[idx]
+        return _cell_score(kind, m, sigma_new[a], coef, half_beta, 0.0)
+    return root_score[idx]
+
+
+@njit(cache=True)
+def _tag_footprint(
+    tag: np.ndarray,
+    code: int,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    span_ptr: np.ndarray,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+) -> None:
+    """Mark F(cell, alt) as last sensed at the altitude of ``code``, row span by row span."""
+    ci = cell // cols
+    cj = cell % cols
+    for k in range(span_ptr[alt], span_ptr[alt + 1]):
+        i = ci + span_di[k]
+        if i < 0 or i >= rows:
+            continue
+        lo = max(cj + span_lo[k], 0)
+        hi = min(cj + span_hi[k], cols - 1)
+        row = i * cols
+        for j in range(lo, hi + 1):
+            tag[row + j] = code
+
+
+@njit(cache=True)
+def _tagged_target(
+    kind: int,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    tag: np.ndarray,
+    base: int,
+    root_score: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    order: np.ndarray,
+    bound: float,
+) -> int:
+    """First row-major argmax over R(cell, alt) of ρ − λ·d on the lazily sensed belief (§5).
+
+    No cell's score exceeds its root score by more than ``bound`` (``rise`` of
+    :func:`search_blackbox_local`), so cells are visited in decreasing root score and the
+    visit stops once a root score plus ``bound`` falls below the best objective (objective ≤
+    score since λ·d ≥ 0). After |R(cell, alt)| visits the reachable set is scanned instead.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = -1
+    limit = 2 * alt * (alt + 1) + 1
+    n = order.shape[0]
+    if limit < n:
+        n = limit
+    for k in range(n):
+        idx = order[k]
+        if root_score[idx] + bound < best:
+            if target < 0:
+                return cell
+            return target
+        d = abs(idx // cols - ci) + abs(idx % cols - cj)
+        if d > alt:
+            continue
+        s = _tagged_score(
+            kind, idx, tag, base, root_score, prior, refinement, weight, sigma_new, coef, half_beta
+        )
+        v = s - lam * float(d)
+        if v > best or (v == best and idx < target):
+            best = v
+            target = idx
+    if n == order.shape[0]:
+        return cell if target < 0 else target
+    best = -np.inf
+    target = cell
+    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = alt - di
+        row = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            idx = row + j
+            s = _tagged_score(
+                kind, idx, tag, base, root_score, prior, refinement, weight, sigma_new, coef,
+                half_beta,
+            )  # fmt: skip
+            v = s - lam * float(di + abs(j - cj))
+            if v > best:
+                best = v
+                target = idx
+    return target
+
+
+@njit(cache=True)
+def search_blackbox_local(
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    truth: np.ndarray,
+    rows: int,
+    cols: int,
+    root: int,
+    z: int,
+    iterations: int,
+    c_uct: float,
+    c_move: float,
+    lam: float,
+    kind: int,
+    coef: float,
+    half_beta: float,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    span_ptr: np.ndarray,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    skip: np.ndarray,
+    fb_idx: np.ndarray,
+    fb_val: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """:func:`search_blackbox` for a cell-local score (mean, CVaR, EVaR, entropic-cell), the
+    same search with a lazily sensed belief; returns (action, Q, N).
+
+    Valid when every simulated sensing leaves its footprint at exactly μ = prior + w(alt)·Δ,
+    σ = σ_new(alt): always for μ; for σ when σ0 ≥ σ_new(alt) at every simulated altitude
+    and σ_new does not rise as the altitude falls (checked by the caller; true on a descent).
+    Then a cell's simulated belief is fixed by the lowest altitude at which the iteration
+    sensed it, kept as a tag (``iteration·(z + 1) + alt``; older tags mean the root belief):
+    a sensing step writes one integer per footprint cell, row span by row span
+    (``span_*``, :func:`touchdown.mcts.policies.footprint_spans`), and nothing is undone.
+
+    After a sensing step that does not lower the target's score the new target is the better
+    of the old one and the footprint's best cell, cached per (cell, alt) in ``fb_idx`` /
+    ``fb_val`` across decisions (:func:`_footprint_best`); otherwise it is searched by
+    :func:`_tagged_target`. Rollouts that start on the root belief are memoised per
+    (cell, alt) as in :func:`search_blackbox`. Other arguments as there.
+    """
+    n_max = _tree_capacity(iterations, z)
+    child = np.full((n_max, 5), -1, dtype=np.int64)
+    visits = np.zeros((n_max, 5), dtype=np.int64)
+    q = np.zeros((n_max, 5), dtype=np.float64)
+    total = np.zeros(n_max, dtype=np.float64)
+    node_cell = np.empty(n_max, dtype=np.int64)
+    node_alt = np.empty(n_max, dtype=np.int64)
+    path_node = np.empty(z + 1, dtype=np.int64)
+    path_action = np.empty(z + 1, dtype=np.int64)
+    n_cells = rows * cols
+    root_score = np.empty(n_cells, dtype=np.float64)
+    for idx in range(n_cells):
+        root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
+    order = np.argsort(-root_score, kind="mergesort")
+    # rise[alt] bounds score − root score of every cell once the lowest sensing of the
+    # iteration is at alt (a footprint sensed at a ≥ alt holds prior + w(a)·Δ, σ_new(a));
+    # the relative margin covers the rounding of root score + rise
+    rise = np.zeros(z + 1, dtype=np.float64)
+    top = 0.0
+    for a in range(z - 1, 0, -1):
+        if not skip[a]:
+            w = weight[a]
+            s_a = sigma_new[a]
+            for idx in range(n_cells):
+                m = prior[idx] + w * refinement[idx]
+                top = max(top, _cell_score(kind, m, s_a, coef, half_beta, 0.0) - root_score[idx])
+            top = top + 1e-9 * (1.0 + top)
+        rise[a] = top
+    stride = z + 1
+    tag = np.zeros(n_cells, dtype=np.int64)
+    memo_land = np.full(stride * n_cells, -1, dtype=np.int64)
+    memo_lat = np.empty(stride * n_cells, dtype=np.int64)
+    pre_key = np.empty(z + 1, dtype=np.int64)
+    pre_lat = np.empty(z + 1, dtype=np.int64)
+    node_cell[0] = root
+    node_alt[0] = z
+    n_nodes = 1
+    for it in range(iterations):
+        base = it * stride
+        node = 0
+        depth = 0
+        lateral = 0
+        dirty = False  # a sensing of this iteration may have changed the belief
+        while node_alt[node] > 0:
+            a = _select(node, child, visits, q, total, c_uct)
+            path_node[depth] = node
+            path_action[depth] = a
+            depth += 1
+            if a != _NONE:
+                lateral += 1
+            nxt = child[node, a]
+            expanded = nxt < 0
+            if expanded:
+                nxt = n_nodes
+                n_nodes += 1
+                child[node, a] = nxt
+                node_cell[nxt] = _move(node_cell[node], a, rows, cols)
+                node_alt[nxt] = node_alt[node] - 1
+            node = nxt
+            na = node_alt[node]
+            if na > 0 and not skip[na]:
+                _tag_footprint(
+                    tag, base + na, node_cell[node], na, rows, cols, span_ptr, span_di, span_lo,
+                    span_hi,
+                )  # fmt: skip
+                dirty = True
+            if expanded:
+                break
+        cell = node_cell[node]
+        alt = node_alt[node]
+        n_pre = 0
+        if alt > 0 and not dirty:
+            key = alt * n_cells + cell
+            if memo_land[key] >= 0:
+                lateral += memo_lat[key]
+                cell = memo_land[key]
+                alt = 0
+            else:
+                pre_key[0] = key
+                pre_lat[0] = lateral
+                n_pre = 1
+        if alt > 0:
+            target = _tagged_target(
+                kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, prior,
+                refinement, weight, sigma_new, order, rise[alt],
+            )  # fmt: skip
+            while alt > 0:
+                a = _step_toward(cell, target, rows, cols)
+                if a != _NONE:
+                    lateral += 1
+                cell = _move(cell, a, rows, cols)
+                alt -= 1
+                if alt == 0:
+                    break
+                if skip[alt]:
+                    if not dirty:
+                        # still the root belief: this state's rollout is a function of (cell, alt)
+                        pre_key[n_pre] = alt * n_cells + cell
+                        pre_lat[n_pre] = lateral
+                        n_pre += 1
+                    continue  # nothing changes: the target stays the argmax (as when frozen)
+                before = _tagged_score(
+                    kind, target, tag, base, root_score, prior, refinement, weight, sigma_new,
+                    coef, half_beta,
+                )  # fmt: skip
+                _tag_footprint(
+                    tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
+                )
+                dirty = True
+                after = _tagged_score(
+                    kind, target, tag, base, root_score, prior, refinement, weight, sigma_new,
+                    coef, half_beta,
+                )  # fmt: skip
+                if after >= before:
+                    # only footprint cells can overtake the target (see _footprint_target)
+                    fk = _footprint_best(
+                        kind, prior, refinement, cell, alt, rows, cols, lam, coef, half_beta,
+                        off_ptr, off_di, off_dj, weight, sigma_new, fb_idx, fb_val,
+                    )  # fmt: skip
+                    fi = fb_idx[fk]
+                    fv = fb_val[fk]
+                    ci = cell // cols
+                    cj = cell % cols
+                    tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
+                    if fv > tv or (fv == tv and fi < target):
+                        target = fi
+                else:
+                    target = _tagged_target(
+                        kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
+                        prior, refinement, weight, sigma_new, order, rise[alt],
+                    )  # fmt: skip
+        for k in range(n_pre):
+            memo_land[pre_key[k]] = cell
+            memo_lat[pre_key[k]] = lateral - pre_lat[k]
+        g = truth[cell] - c_move * lateral
+        for k in range(depth):
+            n = path_node[k]
+            a = path_action[k]
+            visits[n, a] += 1
+            total[n] += 1.0
+            q[n, a] += (g - q[n, a]) / visits[n, a]
     return _root_action(q, visits), q[0].copy(), visits[0].copy()

@@ -12,7 +12,13 @@ import click
 from touchdown.cli import cli
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, Experiment, load_experiment
-from touchdown.experiments.runner import EXECUTORS, estimate_seconds, plan_tasks, run_experiment
+from touchdown.experiments.runner import (
+    EXECUTORS,
+    estimate_seconds,
+    pending_tasks,
+    plan_tasks,
+    run_experiment,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -57,14 +63,14 @@ def _run(
     if address is not None and executor != "dask":
         raise TouchdownError("--address needs --executor dask")
     n_workers = workers or os.cpu_count() or 1
-    tasks = plan_tasks(experiment)
+    tasks = pending_tasks(experiment, out) if resume else plan_tasks(experiment)
     episodes = sum(t.episodes for t in tasks)
     click.echo(
-        f"{experiment.name}: {len(experiment.studies)} studies, {len(tasks)} tasks, "
+        f"{experiment.name}: {len(experiment.studies)} studies, {len(tasks)} tasks to run, "
         f"{episodes} episodes, {n_workers} workers ({executor})",
         err=True,
     )
-    if estimate:
+    if estimate and tasks:
         seconds = estimate_seconds(tasks, n_workers)
         click.echo(f"estimated time: {seconds / 60:.1f} min", err=True)
     run_experiment(

@@ -168,6 +168,18 @@ def estimate_seconds(tasks: list[Task], workers: int) -> float:
     return total / max(1, workers)
 
 
+def finished_shards(out: str | Path) -> set[str]:
+    """Names of the shards already complete under ``OUT/episodes``."""
+    episodes_dir = Path(out) / "episodes"
+    return {p.name for p in episodes_dir.glob("*.parquet")} if episodes_dir.is_dir() else set()
+
+
+def pending_tasks(experiment: Experiment, out: str | Path) -> list[Task]:
+    """The tasks whose shards are not yet under ``OUT/episodes``."""
+    done = finished_shards(out)
+    return [t for t in plan_tasks(experiment) if t.shard_name not in done]
+
+
 def run_experiment(
     experiment: Experiment,
     out: str | Path,
@@ -190,7 +202,7 @@ def run_experiment(
         raise TouchdownError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     episodes_dir = out / "episodes"
-    existing = {p.name for p in episodes_dir.glob("*.parquet")} if episodes_dir.is_dir() else set()
+    existing = finished_shards(out)
     if existing and not resume:
         raise TouchdownError(f"{out} already holds results; use --resume to continue it")
     manifest = _manifest(experiment)
@@ -204,7 +216,7 @@ def run_experiment(
     tmp = out / ".experiment.json.tmp"
     tmp.write_text(json.dumps(manifest, indent=2, default=str))
     os.replace(tmp, out / "experiment.json")
-    tasks = [t for t in plan_tasks(experiment) if t.shard_name not in existing]
+    tasks = pending_tasks(experiment, out)
     total = sum(t.episodes for t in tasks)
     if not tasks:
         return episodes_dir

@@ -190,3 +190,21 @@ def test_report_is_built_from_the_stored_rows(tmp_path: Path) -> None:
     assert (tmp_path / "tables" / "claims.tex").read_text().startswith("\\begin{tabular}")
     gap = pd.read_csv(tmp_path / "tables" / "gap.csv")
     assert (gap["Exact CE"] >= 0).all()  # nothing beats oracle-exact
+
+
+def test_reproduce_quick_end_to_end_and_resume(tmp_path: Path, capsys) -> None:
+    from touchdown.cli import main
+
+    out = tmp_path / "quick"
+    argv = ["reproduce", "--preset", "quick", "--grids", "2", "--executor", "serial"]
+    assert main([*argv, "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    for label in ("Mean expl", "CVaR 0.25 expl", "MCTS Blackbox", "Oracle exact"):
+        assert label in printed.out
+    assert "estimated time" in printed.err
+    assert (out / "REPORT.md").is_file() and (out / "figures" / "primary.png").is_file()
+    assert len(load_episodes(out)) == 2 * 14
+    assert main([*argv, "--out", str(out)]) == 2  # refuses to overwrite
+    assert "--resume" in capsys.readouterr().err
+    assert main([*argv, "--out", str(out), "--resume"]) == 0  # nothing left to run
+    assert len(load_episodes(out)) == 2 * 14

@@ -11,7 +11,7 @@ import click
 
 from touchdown.cli import cli
 from touchdown.errors import TouchdownError
-from touchdown.experiments.config import PRESETS, Experiment, load_experiment
+from touchdown.experiments.config import PRESETS, load_experiment
 from touchdown.experiments.runner import (
     EXECUTORS,
     estimate_seconds,
@@ -52,14 +52,18 @@ def _run_options(fn: F) -> F:
 
 
 def _run(
-    experiment: Experiment,
+    source: str,
     out: str,
+    grids: int | None,
     executor: str,
     workers: int | None,
     resume: bool,
     address: str | None,
-    estimate: bool,
 ) -> None:
+    """Load an experiment (preset or file), print its size and estimated time, and run it."""
+    experiment = load_experiment(source)
+    if grids:
+        experiment = experiment.with_grids(grids)
     if address is not None and executor != "dask":
         raise TouchdownError("--address needs --executor dask")
     n_workers = workers or os.cpu_count() or 1
@@ -70,7 +74,7 @@ def _run(
         f"{episodes} episodes, {n_workers} workers ({executor})",
         err=True,
     )
-    if estimate and tasks:
+    if tasks:
         seconds = estimate_seconds(tasks, n_workers)
         click.echo(f"estimated time: {seconds / 60:.1f} min", err=True)
     run_experiment(
@@ -81,18 +85,9 @@ def _run(
 @cli.command()
 @click.argument("experiment")
 @_run_options
-def run(
-    experiment: str,
-    out: str,
-    grids: int | None,
-    executor: str,
-    workers: int | None,
-    resume: bool,
-    address: str | None,
-) -> None:
+def run(experiment: str, **options: Any) -> None:
     """Run EXPERIMENT (a preset name or a TOML file) into OUT/episodes."""
-    spec = load_experiment(experiment)
-    _run(spec.with_grids(grids) if grids else spec, out, executor, workers, resume, address, True)
+    _run(experiment, **options)
 
 
 @cli.command()
@@ -115,21 +110,12 @@ def report(out: str) -> None:
     help="Which preset to reproduce.",
 )
 @_run_options
-def reproduce(
-    preset: str,
-    out: str,
-    grids: int | None,
-    executor: str,
-    workers: int | None,
-    resume: bool,
-    address: str | None,
-) -> None:
+def reproduce(preset: str, out: str, **options: Any) -> None:
     """Run a preset and write its report: the paper's figures and tables in one command."""
     from touchdown.cli.run import format_summary
     from touchdown.experiments.report import headline_table, write_report
 
-    spec = load_experiment(preset)
-    _run(spec.with_grids(grids) if grids else spec, out, executor, workers, resume, address, True)
+    _run(preset, out, **options)
     path = write_report(out)
     table = headline_table(out)
     if table is not None:

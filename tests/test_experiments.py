@@ -125,6 +125,15 @@ def test_existing_results_need_resume(tmp_path: Path) -> None:
     other = experiment.with_grids(3)
     with pytest.raises(TouchdownError, match="different experiment"):
         run_experiment(other, tmp_path, executor="serial", progress=False, resume=True)
+    before = load_episodes(tmp_path)
+    added = {**SMALL, "study": [*SMALL["study"], {**SMALL["study"][0], "name": "extra"}]}
+    run_experiment(parse_experiment(added, "a"), tmp_path, executor="serial", progress=False,
+                   resume=True)  # fmt: skip
+    after = load_episodes(tmp_path)
+    assert len(after) == 2 * len(before)
+    pd.testing.assert_frame_equal(
+        _stable(after[after["study"] == "main"]), _stable(before), check_index_type=False
+    )
 
 
 def test_sigkill_midway_then_resume_loses_and_doubles_nothing(tmp_path: Path) -> None:

@@ -329,6 +329,9 @@ def alpha_product(report: Report, tuning: pd.DataFrame) -> None:
         )
     report.add(
         "## (d) CVaR α sweep (tuning grids)\n\n"
+        "The paper used α = 0.8 greedy and α = 0.25 exploratory; the evaluation studies run "
+        "those, and also the α this sweep chooses where the experiment lists them (the "
+        "`paper` preset adds greedy α = 0.25 and exploratory α = 0.4, the best CE at k = 15).\n\n"
         + image
         + "\n\n"
         + report.table(table, "alpha_sweep")
@@ -530,12 +533,15 @@ def claims_product(
     """(f) Each claim of the paper, the numbers that test it here, and whether it holds."""
     claims: list[dict[str, str]] = []
 
-    def claim(text: str, numbers: str, holds: bool | None) -> None:
-        verdict = (
-            "not tested (rows missing)"
-            if holds is None
-            else ("holds" if holds else "does not hold")
-        )
+    def claim(text: str, numbers: str, holds: bool | str | None) -> None:
+        if isinstance(holds, str):
+            verdict = holds
+        else:
+            verdict = (
+                "not tested (rows missing)"
+                if holds is None
+                else ("holds" if holds else "does not hold")
+            )
         claims.append({"claim": text, "numbers here": numbers, "verdict": verdict})
 
     stats = {} if headline is None else headline.set_index("policy").to_dict("index")
@@ -612,6 +618,23 @@ def claims_product(
             ):
                 if a in m and b in m:
                     pairs.append(m[a] > m[b])
+        if all(
+            p in stats
+            for p in (
+                "entropic-max",
+                "entropic-cell",
+                "entropic-max:explore",
+                "entropic-cell:explore",
+            )
+        ):
+            claim(
+                "At k=15, σ=5 Max σ outperforms C-wise σ (CE, greedy and exploratory)",
+                f"greedy {get('entropic-max', 'ce'):.2f} vs {get('entropic-cell', 'ce'):.2f}; "
+                f"expl {get('entropic-max:explore', 'ce'):.2f} vs "
+                f"{get('entropic-cell:explore', 'ce'):.2f}",
+                get("entropic-max", "ce") > get("entropic-cell", "ce")
+                and get("entropic-max:explore", "ce") > get("entropic-cell:explore", "ce"),
+            )
         if pairs:
             claim(
                 "Max σ consistently outperforms C-wise σ (CE, greedy and exploratory, every "
@@ -719,11 +742,20 @@ def claims_product(
             diff = (k15["exploratory"] - k15["greedy"]).dropna()
             mid = diff[(diff.index > 0.1) & (diff.index < 0.9)]
             high = diff[diff.index >= 0.9]
+            verdict: bool | str | None = None
+            if len(high) and len(mid):
+                if (mid > 0).all() and (high < 0).all():
+                    verdict = True
+                elif (mid > 0).any() and (high < 0).all():
+                    improved = ", ".join(f"{a:g}" for a in mid.index[mid > 0])
+                    verdict = f"partly holds (improves only at α = {improved})"
+                else:
+                    verdict = False
             claim(
-                "At k=15 exploration improves P1 for intermediate α but degrades it for very "
-                "large α",
+                "At k=15 exploration improves P1 for intermediate α (0.1 < α < 0.9) but degrades "
+                "it for very large α (≥ 0.9)",
                 "expl − greedy P1: " + ", ".join(f"α={a:g}: {d:+.2f}" for a, d in diff.items()),
-                bool((mid > 0).mean() > 0.5 and (high < 0).all()) if len(high) else None,
+                verdict,
             )
     claim(
         "Entropic tail selection is less sensitive to its tuning parameter than CVaR",

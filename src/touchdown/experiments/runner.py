@@ -193,7 +193,8 @@ def run_experiment(
     """Run every task not yet stored under ``OUT/episodes`` and return that folder.
 
     Without ``resume``, an ``OUT`` that already holds shards is refused (nothing is
-    overwritten); with it, finished shards are skipped.
+    overwritten); with it, finished shards are skipped. A resumed experiment may add studies
+    but not change a stored one.
     """
     if executor not in EXECUTORS:
         raise TouchdownError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
@@ -208,10 +209,7 @@ def run_experiment(
     manifest = _manifest(experiment)
     if resume and (out / "experiment.json").is_file():
         stored = json.loads((out / "experiment.json").read_text())
-        if stored != json.loads(json.dumps(manifest, default=str)):
-            raise TouchdownError(
-                f"{out} holds a different experiment ({stored.get('name')!r}); resume refused"
-            )
+        _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
     episodes_dir.mkdir(parents=True, exist_ok=True)
     tmp = out / ".experiment.json.tmp"
     tmp.write_text(json.dumps(manifest, indent=2, default=str))
@@ -256,6 +254,16 @@ def _with_progress(
         for task, frame in stream:
             yield task, frame
             bar.advance(job, task.episodes)
+
+
+def _check_extends(stored: dict[str, Any], new: dict[str, Any], out: Path) -> None:
+    """Resume only the same experiment, or one that adds studies and changes none."""
+    studies = {s["name"]: s for s in new["studies"]}
+    same_params = stored["params"] == new["params"]
+    if not same_params or any(studies.get(s["name"]) != s for s in stored["studies"]):
+        raise TouchdownError(
+            f"{out} holds a different experiment ({stored.get('name')!r}); resume refused"
+        )
 
 
 def _manifest(experiment: Experiment) -> dict[str, Any]:

@@ -86,8 +86,17 @@ def _dedupe(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def _ordered(table: pd.DataFrame) -> pd.DataFrame:
-    rank = {key: n for n, key in enumerate(PAPER_ORDER)}
-    order = table["policy"].map(lambda p: rank.get(p, len(rank)))
+    """Rows in the paper's figure order; other one-step policies follow the eight heuristics,
+    other MCTS policies the MCTS block.
+    """
+    rank = {key: float(n) for n, key in enumerate(PAPER_ORDER)}
+
+    def position(policy: str) -> float:
+        if policy in rank:
+            return rank[policy]
+        return 10.5 if policy.startswith("mcts") else 7.5
+
+    order = table["policy"].map(position)
     return table.assign(_o=order).sort_values("_o", kind="stable").drop(columns="_o")
 
 

@@ -5,7 +5,8 @@ root. Per node and action: ``child`` (node id, −1 while untried), ``visits`` N
 ``q`` Q(s, a); per node: ``total`` N(s) = Σ_a N(s, a). At most one node is added per iteration,
 so every array is preallocated with ``iterations + 1`` rows. Cells are row-major flat indices.
 
-Two kernels share the tree code:
+Three kernels share the tree code (:class:`_Tree`: selection, expansion, backpropagation,
+the root's choice) and the greedy rollout step:
 
 - :func:`search_frozen` — the score is a fixed ``[rows * cols]`` array for the whole search
   (``mcts-mean``, ``mcts-cvar``, ``mcts-entropic-max`` on the frozen belief; ``mcts-oracle``
@@ -21,12 +22,14 @@ Two kernels share the tree code:
   lazily as one altitude tag per cell (no undo log), the footprint's best cell is cached per
   (cell, altitude), and rollouts that start on the root belief (above z_upd) are memoised.
 
-Both give the same actions, visits and Q as :mod:`touchdown.mcts.reference`.
+All three give the same actions, visits and Q as :mod:`touchdown.mcts.reference`.
 
 Everything is compiled with ``numba.njit(cache=True)``; nothing recompiles on a second run.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -119,35 +122,174 @@ def _tree_capacity(iterations: int, z: int) -> int:
     return min(full, iterations + 1)
 
 
+class _Tree(NamedTuple):
+    """The flat tree of the module docstring, with the path of the current iteration.
+
+    Attributes:
+        child: ``[n_max, 5]`` child node id per action, −1 while untried.
+        visits: ``[n_max, 5]`` N(s, a).
+        q: ``[n_max, 5]`` Q(s, a).
+        total: ``[n_max]`` N(s) = Σ_a N(s, a).
+        cell: ``[n_max]`` flat cell of each node.
+        alt: ``[n_max]`` altitude of each node.
+        size: ``[1]`` nodes in use.
+        path_node: ``[z + 1]`` the nodes the iteration walked through, root first.
+        path_action: ``[z + 1]`` the action taken at each of them.
+
+    """
+
+    child: np.ndarray
+    visits: np.ndarray
+    q: np.ndarray
+    total: np.ndarray
+    cell: np.ndarray
+    alt: np.ndarray
+    size: np.ndarray
+    path_node: np.ndarray
+    path_action: np.ndarray
+
+
 @njit(cache=True)
-def _select(
-    node: int, child: np.ndarray, visits: np.ndarray, q: np.ndarray, total: np.ndarray, c_uct: float
-) -> int:
+def _new_tree(iterations: int, z: int, root: int) -> _Tree:
+    """A tree holding only the root (node 0) at (``root``, ``z``), with room for the search."""
+    n_max = _tree_capacity(iterations, z)
+    tree = _Tree(
+        np.full((n_max, 5), -1, dtype=np.int64),
+        np.zeros((n_max, 5), dtype=np.int64),
+        np.zeros((n_max, 5), dtype=np.float64),
+        np.zeros(n_max, dtype=np.float64),
+        np.empty(n_max, dtype=np.int64),
+        np.empty(n_max, dtype=np.int64),
+        np.ones(1, dtype=np.int64),
+        np.empty(z + 1, dtype=np.int64),
+        np.empty(z + 1, dtype=np.int64),
+    )
+    tree.cell[0] = root
+    tree.alt[0] = z
+    return tree
+
+
+@njit(cache=True, inline="always")
+def _select(tree: _Tree, node: int, c_uct: float) -> int:
     """The first untried action, else the UCB maximiser (ties in action order)."""
     for a in range(5):
-        if child[node, a] < 0:
+        if tree.child[node, a] < 0:
             return a
-    log_n = np.log(total[node])
+    log_n = np.log(tree.total[node])
     best = -np.inf
     chosen = 0
     for a in range(5):
-        u = q[node, a] + c_uct * np.sqrt(log_n / visits[node, a])
+        u = tree.q[node, a] + c_uct * np.sqrt(log_n / tree.visits[node, a])
         if u > best:
             best = u
             chosen = a
     return chosen
 
 
+@njit(cache=True, inline="always")
+def _expand(tree: _Tree, node: int, a: int, rows: int, cols: int) -> int:
+    """Add the child of ``node`` by the untried action ``a`` to the tree; returns its id."""
+    nxt = tree.size[0]
+    tree.size[0] = nxt + 1
+    tree.child[node, a] = nxt
+    tree.cell[nxt] = _move(tree.cell[node], a, rows, cols)
+    tree.alt[nxt] = tree.alt[node] - 1
+    return nxt
+
+
+@njit(cache=True, inline="always")
+def _backpropagate(tree: _Tree, depth: int, g: float) -> None:
+    """Add the return ``g`` to the first ``depth`` steps of the path (incremental mean Q)."""
+    for k in range(depth):
+        n = tree.path_node[k]
+        a = tree.path_action[k]
+        tree.visits[n, a] += 1
+        tree.total[n] += 1.0
+        tree.q[n, a] += (g - tree.q[n, a]) / tree.visits[n, a]
+
+
 @njit(cache=True)
-def _root_action(q: np.ndarray, visits: np.ndarray) -> int:
-    """Highest mean Q among the root's tried actions, ties in action order."""
+def _root_result(tree: _Tree) -> tuple[int, np.ndarray, np.ndarray]:
+    """(root action, Q [5], N [5]): the highest mean Q among the tried actions, ties in
+    action order.
+    """
     best = -np.inf
     chosen = -1
     for a in range(5):
-        if visits[0, a] > 0 and (chosen < 0 or q[0, a] > best):
-            best = q[0, a]
+        if tree.visits[0, a] > 0 and (chosen < 0 or tree.q[0, a] > best):
+            best = tree.q[0, a]
             chosen = a
-    return chosen
+    return chosen, tree.q[0].copy(), tree.visits[0].copy()
+
+
+@njit(cache=True)
+def _greedy_step(cell: int, target: int, rows: int, cols: int) -> tuple[int, int]:
+    """One rollout step toward ``target`` (§5): (next cell, 1 if the step is lateral else 0)."""
+    a = _step_toward(cell, target, rows, cols)
+    return _move(cell, a, rows, cols), 0 if a == _NONE else 1
+
+
+class _RolloutMemo(NamedTuple):
+    """Rollouts that start on the root belief, memoised per (cell, alt) for one search under the
+    key ``alt * rows * cols + cell``.
+
+    Attributes:
+        land: ``[(z + 1) * rows * cols]`` landing cell per key, −1 while unknown.
+        lateral: ``[(z + 1) * rows * cols]`` lateral moves from the key's state to touchdown.
+        key: ``[z + 1]`` keys of the current rollout's states that were still on the root belief.
+        start: ``[z + 1]`` the lateral moves counted when the rollout reached each of them.
+
+    """
+
+    land: np.ndarray
+    lateral: np.ndarray
+    key: np.ndarray
+    start: np.ndarray
+
+
+@njit(cache=True)
+def _new_memo(z: int, n_cells: int) -> _RolloutMemo:
+    """An empty rollout memo for a search from altitude ``z``."""
+    return _RolloutMemo(
+        np.full((z + 1) * n_cells, -1, dtype=np.int64),
+        np.empty((z + 1) * n_cells, dtype=np.int64),
+        np.empty(z + 1, dtype=np.int64),
+        np.empty(z + 1, dtype=np.int64),
+    )
+
+
+@njit(cache=True)
+def _pend(memo: _RolloutMemo, n_pending: int, key: int, lateral: int) -> int:
+    """Note that the rollout reached the state ``key`` on the root belief; returns the new count."""
+    memo.key[n_pending] = key
+    memo.start[n_pending] = lateral
+    return n_pending + 1
+
+
+@njit(cache=True)
+def _recall(
+    memo: _RolloutMemo, key: int, cell: int, alt: int, lateral: int
+) -> tuple[int, int, int, int]:
+    """Start a rollout at (cell, alt) = ``key`` on the root belief: (cell, alt, lateral, pending
+    states).
+
+    A memoised rollout lands at once: (landing cell, 0, lateral + its moves, 0); otherwise the
+    state is the first pending one.
+    """
+    land = memo.land[key]
+    if land >= 0:
+        return land, 0, lateral + memo.lateral[key], 0
+    return cell, alt, lateral, _pend(memo, 0, key, lateral)
+
+
+@njit(cache=True)
+def _memorise(memo: _RolloutMemo, n_pending: int, cell: int, lateral: int) -> None:
+    """Store the finished rollout (landing ``cell``, ``lateral`` moves in all) for every
+    pending state.
+    """
+    for k in range(n_pending):
+        memo.land[memo.key[k]] = cell
+        memo.lateral[memo.key[k]] = lateral - memo.start[k]
 
 
 @njit(cache=True)
@@ -178,25 +320,19 @@ def search_frozen(
         lam: λ_travel of the rollout targets.
 
     """
-    n_max = _tree_capacity(iterations, z)
-    child = np.full((n_max, 5), -1, dtype=np.int64)
-    visits = np.zeros((n_max, 5), dtype=np.int64)
-    q = np.zeros((n_max, 5), dtype=np.float64)
-    total = np.zeros(n_max, dtype=np.float64)
-    node_cell = np.empty(n_max, dtype=np.int64)
-    node_alt = np.empty(n_max, dtype=np.int64)
-    path_node = np.empty(z + 1, dtype=np.int64)
-    path_action = np.empty(z + 1, dtype=np.int64)
+    # The walk, expansion and backpropagation are written out on local arrays here, not
+    # through _expand / _backpropagate as in the other kernels: in this, the cheapest kernel,
+    # those helpers measured ~5% slower per decision (benchmarks/mcts_time.py).
+    tree = _new_tree(iterations, z, root)
+    child, visits, q, total, node_cell, node_alt, _size, path_node, path_action = tree
     memo_target = np.full((z + 1) * rows * cols, -1, dtype=np.int64)
-    node_cell[0] = root
-    node_alt[0] = z
     n_nodes = 1
     for _ in range(iterations):
         node = 0
         depth = 0
         lateral = 0
         while node_alt[node] > 0:
-            a = _select(node, child, visits, q, total, c_uct)
+            a = _select(tree, node, c_uct)
             path_node[depth] = node
             path_action[depth] = a
             depth += 1
@@ -220,9 +356,7 @@ def search_frozen(
             if target < 0:
                 target = _frozen_target(score, cell, alt, rows, cols, lam)
                 memo_target[key] = target
-            ti = target // cols
-            tj = target % cols
-            walk = abs(ti - cell // cols) + abs(tj - cell % cols)
+            walk = abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
             lateral += walk
             if _holds_laterally(target, rows, cols):
                 lateral += alt - walk
@@ -234,7 +368,7 @@ def search_frozen(
             visits[n, a] += 1
             total[n] += 1.0
             q[n, a] += (g - q[n, a]) / visits[n, a]
-    return _root_action(q, visits), q[0].copy(), visits[0].copy()
+    return _root_result(tree)
 
 
 @njit(cache=True)
@@ -310,6 +444,66 @@ def _belief_target(
     return target
 
 
+class _Sensor(NamedTuple):
+    """What a simulated §3 sensing reads, fixed for a search (arguments of
+    :func:`search_blackbox`).
+
+    Attributes:
+        prior: ``[rows * cols]`` μ_init.
+        refinement: ``[rows * cols]`` the true Δ.
+        off_ptr: ``[z + 2]`` start of each altitude's footprint offsets in ``off_di``/``off_dj``.
+        off_di: Row offsets of the footprints, altitude by altitude.
+        off_dj: Column offsets of the footprints.
+        weight: ``[z + 1]`` w(altitude).
+        sigma_new: ``[z + 1]`` σ_noise·(1 − w(altitude)).
+        skip: ``[z + 1]`` bool, altitudes whose sensing is a no-op and is skipped.
+
+    """
+
+    prior: np.ndarray
+    refinement: np.ndarray
+    off_ptr: np.ndarray
+    off_di: np.ndarray
+    off_dj: np.ndarray
+    weight: np.ndarray
+    sigma_new: np.ndarray
+    skip: np.ndarray
+
+
+@njit(cache=True)
+def _root_scores(
+    kind: int, mu0: np.ndarray, sigma0: np.ndarray, coef: float, half_beta: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(score of every cell on the root belief, cells in decreasing score, stable) of a
+    cell-local score.
+    """
+    root_score = np.empty(mu0.shape[0], dtype=np.float64)
+    for idx in range(mu0.shape[0]):
+        root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
+    return root_score, np.argsort(-root_score, kind="mergesort")
+
+
+class _Edits(NamedTuple):
+    """The changes to the working belief of :func:`search_blackbox` in one iteration.
+
+    Attributes:
+        log_idx: Cell of each undo-log entry, in the order written.
+        log_mu: μ of that cell before the entry's sensing.
+        log_sigma: σ of that cell before the entry's sensing.
+        stamp: ``[rows * cols]`` the last iteration that changed each cell (−1: none).
+        changed: ``[rows * cols]`` the cells changed in this iteration, first change first.
+        counter: ``[2]`` cells in ``changed``, and the iteration.
+
+    """
+
+    log_idx: np.ndarray
+    log_mu: np.ndarray
+    log_sigma: np.ndarray
+    stamp: np.ndarray
+    changed: np.ndarray
+    counter: np.ndarray
+
+
 @njit(cache=True)
 def _sorted_target(
     kind: int,
@@ -317,16 +511,13 @@ def _sorted_target(
     sigma: np.ndarray,
     cell: int,
     alt: int,
-    rows: int,
     cols: int,
     lam: float,
     coef: float,
     half_beta: float,
     root_score: np.ndarray,
     order: np.ndarray,
-    stamp: np.ndarray,
-    changed: np.ndarray,
-    counter: np.ndarray,
+    edits: _Edits,
 ) -> int:
     """:func:`_belief_target` for a cell-local score, without scanning the whole reachable set.
 
@@ -338,9 +529,9 @@ def _sorted_target(
     cj = cell % cols
     best = -np.inf
     target = -1
-    it = counter[1]
-    for k in range(counter[0]):
-        idx = changed[k]
+    it = edits.counter[1]
+    for k in range(edits.counter[0]):
+        idx = edits.changed[k]
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
@@ -352,7 +543,7 @@ def _sorted_target(
         idx = order[k]
         if root_score[idx] < best:
             break
-        if stamp[idx] == it:
+        if edits.stamp[idx] == it:
             continue
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
@@ -370,59 +561,57 @@ def _sorted_target(
 def _sense(
     mu: np.ndarray,
     sigma: np.ndarray,
-    prior: np.ndarray,
-    refinement: np.ndarray,
+    sensor: _Sensor,
+    edits: _Edits,
+    n_log: int,
     cell: int,
     alt: int,
     rows: int,
     cols: int,
-    off_ptr: np.ndarray,
-    off_di: np.ndarray,
-    off_dj: np.ndarray,
-    weight: np.ndarray,
-    sigma_new: np.ndarray,
-    log_idx: np.ndarray,
-    log_mu: np.ndarray,
-    log_sigma: np.ndarray,
-    n_log: int,
-    skip: np.ndarray,
-    stamp: np.ndarray,
-    changed: np.ndarray,
-    counter: np.ndarray,
 ) -> int:
     """§3 sensing at (cell, alt) with the true refinement, logging every changed cell.
 
-    ``skip[alt]`` marks altitudes known to change nothing (w = 0 on a belief that is still
-    the prior, see :func:`search_blackbox`). A cell changed for the first time in iteration
-    ``counter[1]`` gets that stamp and is appended to ``changed`` (``counter[0]`` entries).
-    Returns the new length of the undo log.
+    ``sensor.skip[alt]`` marks altitudes known to change nothing (w = 0 on a belief that is
+    still the prior, see :func:`search_blackbox`). A cell changed for the first time in
+    iteration ``edits.counter[1]`` gets that stamp and is appended to ``edits.changed``
+    (``edits.counter[0]`` entries). Returns the new length of the undo log.
     """
-    if skip[alt]:
+    if sensor.skip[alt]:
         return n_log
     ci = cell // cols
     cj = cell % cols
-    w = weight[alt]
-    s_new = sigma_new[alt]
-    for k in range(off_ptr[alt], off_ptr[alt + 1]):
-        i = ci + off_di[k]
-        j = cj + off_dj[k]
+    w = sensor.weight[alt]
+    s_new = sensor.sigma_new[alt]
+    counter = edits.counter
+    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
+        i = ci + sensor.off_di[k]
+        j = cj + sensor.off_dj[k]
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
         idx = i * cols + j
-        m = prior[idx] + w * refinement[idx]
+        m = sensor.prior[idx] + w * sensor.refinement[idx]
         s = min(sigma[idx], s_new)
         if m != mu[idx] or s != sigma[idx]:
-            if stamp[idx] != counter[1]:
-                stamp[idx] = counter[1]
-                changed[counter[0]] = idx
+            if edits.stamp[idx] != counter[1]:
+                edits.stamp[idx] = counter[1]
+                edits.changed[counter[0]] = idx
                 counter[0] += 1
-            log_idx[n_log] = idx
-            log_mu[n_log] = mu[idx]
-            log_sigma[n_log] = sigma[idx]
+            edits.log_idx[n_log] = idx
+            edits.log_mu[n_log] = mu[idx]
+            edits.log_sigma[n_log] = sigma[idx]
             n_log += 1
             mu[idx] = m
             sigma[idx] = s
     return n_log
+
+
+@njit(cache=True)
+def _undo(mu: np.ndarray, sigma: np.ndarray, edits: _Edits, n_log: int) -> None:
+    """Restore the working belief from the first ``n_log`` undo-log entries, latest first."""
+    for k in range(n_log - 1, -1, -1):
+        idx = edits.log_idx[k]
+        mu[idx] = edits.log_mu[k]
+        sigma[idx] = edits.log_sigma[k]
 
 
 @njit(cache=True)
@@ -465,8 +654,7 @@ def _footprint_target(
 @njit(cache=True)
 def _footprint_best(
     kind: int,
-    prior: np.ndarray,
-    refinement: np.ndarray,
+    sensor: _Sensor,
     cell: int,
     alt: int,
     rows: int,
@@ -474,11 +662,6 @@ def _footprint_best(
     lam: float,
     coef: float,
     half_beta: float,
-    off_ptr: np.ndarray,
-    off_di: np.ndarray,
-    off_dj: np.ndarray,
-    weight: np.ndarray,
-    sigma_new: np.ndarray,
     fb_idx: np.ndarray,
     fb_val: np.ndarray,
 ) -> int:
@@ -495,20 +678,20 @@ def _footprint_best(
         return key
     ci = cell // cols
     cj = cell % cols
-    w = weight[alt]
-    s = sigma_new[alt]
+    w = sensor.weight[alt]
+    s = sensor.sigma_new[alt]
     best = -np.inf
     target = cell
-    for k in range(off_ptr[alt], off_ptr[alt + 1]):
-        i = ci + off_di[k]
-        j = cj + off_dj[k]
+    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
+        i = ci + sensor.off_di[k]
+        j = cj + sensor.off_dj[k]
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
-        d = abs(off_di[k]) + abs(off_dj[k])
+        d = abs(sensor.off_di[k]) + abs(sensor.off_dj[k])
         if d > alt:
             continue
         idx = i * cols + j
-        m = prior[idx] + w * refinement[idx]
+        m = sensor.prior[idx] + w * sensor.refinement[idx]
         v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
         if v > best:
             best = v
@@ -576,218 +759,96 @@ def search_blackbox(
     of its (cell, alt): its landing cell and lateral moves are memoised for the search.
 
     """
-    n_max = _tree_capacity(iterations, z)
-    child = np.full((n_max, 5), -1, dtype=np.int64)
-    visits = np.zeros((n_max, 5), dtype=np.int64)
-    q = np.zeros((n_max, 5), dtype=np.float64)
-    total = np.zeros(n_max, dtype=np.float64)
-    node_cell = np.empty(n_max, dtype=np.int64)
-    node_alt = np.empty(n_max, dtype=np.int64)
-    path_node = np.empty(z + 1, dtype=np.int64)
-    path_action = np.empty(z + 1, dtype=np.int64)
+    tree = _new_tree(iterations, z, root)
+    sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     mu = mu0.copy()
     sigma = sigma0.copy()
     capacity = 0
     for alt in range(1, z + 1):
         capacity += off_ptr[alt + 1] - off_ptr[alt]
-    log_idx = np.empty(capacity, dtype=np.int64)
-    log_mu = np.empty(capacity, dtype=np.float64)
-    log_sigma = np.empty(capacity, dtype=np.float64)
-    local = kind < KIND_ENTROPIC_MAX
     n_cells = rows * cols
-    root_score = np.empty(n_cells, dtype=np.float64)
-    for idx in range(n_cells):
-        root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
-    order = np.argsort(-root_score, kind="mergesort")
-    stamp = np.full(n_cells, -1, dtype=np.int64)
-    changed = np.empty(n_cells, dtype=np.int64)
-    counter = np.zeros(2, dtype=np.int64)  # [cells changed in this iteration, iteration]
-    memo_land = np.full((z + 1) * n_cells, -1, dtype=np.int64)
-    memo_lat = np.empty((z + 1) * n_cells, dtype=np.int64)
-    pre_key = np.empty(z + 1, dtype=np.int64)
-    pre_lat = np.empty(z + 1, dtype=np.int64)
-    node_cell[0] = root
-    node_alt[0] = z
-    n_nodes = 1
+    edits = _Edits(
+        np.empty(capacity, dtype=np.int64),
+        np.empty(capacity, dtype=np.float64),
+        np.empty(capacity, dtype=np.float64),
+        np.full(n_cells, -1, dtype=np.int64),
+        np.empty(n_cells, dtype=np.int64),
+        np.zeros(2, dtype=np.int64),
+    )
+    local = kind < KIND_ENTROPIC_MAX
+    root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
+    memo = _new_memo(z, n_cells)
     for it in range(iterations):
         node = 0
         depth = 0
         lateral = 0
         n_log = 0
-        counter[0] = 0
-        counter[1] = it
-        while node_alt[node] > 0:
-            a = _select(node, child, visits, q, total, c_uct)
-            path_node[depth] = node
-            path_action[depth] = a
+        edits.counter[0] = 0
+        edits.counter[1] = it
+        while tree.alt[node] > 0:
+            a = _select(tree, node, c_uct)
+            tree.path_node[depth] = node
+            tree.path_action[depth] = a
             depth += 1
             if a != _NONE:
                 lateral += 1
-            nxt = child[node, a]
+            nxt = tree.child[node, a]
             expanded = nxt < 0
-            if expanded:
-                nxt = n_nodes
-                n_nodes += 1
-                child[node, a] = nxt
-                node_cell[nxt] = _move(node_cell[node], a, rows, cols)
-                node_alt[nxt] = node_alt[node] - 1
-            node = nxt
-            if node_alt[node] > 0:
+            node = _expand(tree, node, a, rows, cols) if expanded else nxt
+            if tree.alt[node] > 0:
                 n_log = _sense(
-                    mu,
-                    sigma,
-                    prior,
-                    refinement,
-                    node_cell[node],
-                    node_alt[node],
-                    rows,
-                    cols,
-                    off_ptr,
-                    off_di,
-                    off_dj,
-                    weight,
-                    sigma_new,
-                    log_idx,
-                    log_mu,
-                    log_sigma,
-                    n_log,
-                    skip,
-                    stamp,
-                    changed,
-                    counter,
+                    mu, sigma, sensor, edits, n_log, tree.cell[node], tree.alt[node], rows, cols
                 )
             if expanded:
                 break
-        cell = node_cell[node]
-        alt = node_alt[node]
+        cell = tree.cell[node]
+        alt = tree.alt[node]
         n_pre = 0
         if alt > 0 and n_log == 0:
-            key = alt * n_cells + cell
-            if memo_land[key] >= 0:
-                lateral += memo_lat[key]
-                cell = memo_land[key]
-                alt = 0
-            else:
-                pre_key[0] = key
-                pre_lat[0] = lateral
-                n_pre = 1
+            cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             if local:
                 target = _sorted_target(
-                    kind,
-                    mu,
-                    sigma,
-                    cell,
-                    alt,
-                    rows,
-                    cols,
-                    lam,
-                    coef,
-                    half_beta,
-                    root_score,
-                    order,
-                    stamp,
-                    changed,
-                    counter,
-                )
+                    kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score, order,
+                    edits,
+                )  # fmt: skip
             else:
                 target = _belief_target(
                     kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
                 )
             while alt > 0:
-                a = _step_toward(cell, target, rows, cols)
-                if a != _NONE:
-                    lateral += 1
-                cell = _move(cell, a, rows, cols)
+                cell, moved = _greedy_step(cell, target, rows, cols)
+                lateral += moved
                 alt -= 1
                 if alt == 0:
                     break
                 first = n_log
                 if local:
                     before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
-                n_log = _sense(
-                    mu,
-                    sigma,
-                    prior,
-                    refinement,
-                    cell,
-                    alt,
-                    rows,
-                    cols,
-                    off_ptr,
-                    off_di,
-                    off_dj,
-                    weight,
-                    sigma_new,
-                    log_idx,
-                    log_mu,
-                    log_sigma,
-                    n_log,
-                    skip,
-                    stamp,
-                    changed,
-                    counter,
-                )
+                n_log = _sense(mu, sigma, sensor, edits, n_log, cell, alt, rows, cols)
                 if n_log == 0:
                     # still the root belief: this state's rollout is a function of (cell, alt)
-                    pre_key[n_pre] = alt * n_cells + cell
-                    pre_lat[n_pre] = lateral
-                    n_pre += 1
+                    n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                 if local:
                     after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
                     if after >= before:
                         target = _footprint_target(
-                            kind,
-                            mu,
-                            sigma,
-                            cell,
-                            alt,
-                            target,
-                            cols,
-                            lam,
-                            coef,
-                            half_beta,
-                            log_idx,
-                            first,
-                            n_log,
-                        )
+                            kind, mu, sigma, cell, alt, target, cols, lam, coef, half_beta,
+                            edits.log_idx, first, n_log,
+                        )  # fmt: skip
                     else:
                         target = _sorted_target(
-                            kind,
-                            mu,
-                            sigma,
-                            cell,
-                            alt,
-                            rows,
-                            cols,
-                            lam,
-                            coef,
-                            half_beta,
-                            root_score,
-                            order,
-                            stamp,
-                            changed,
-                            counter,
-                        )
+                            kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score,
+                            order, edits,
+                        )  # fmt: skip
                 else:
                     target = _belief_target(
                         kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
                     )
-        for k in range(n_pre):
-            memo_land[pre_key[k]] = cell
-            memo_lat[pre_key[k]] = lateral - pre_lat[k]
-        g = truth[cell] - c_move * lateral
-        for k in range(depth):
-            n = path_node[k]
-            a = path_action[k]
-            visits[n, a] += 1
-            total[n] += 1.0
-            q[n, a] += (g - q[n, a]) / visits[n, a]
-        for k in range(n_log - 1, -1, -1):
-            idx = log_idx[k]
-            mu[idx] = log_mu[k]
-            sigma[idx] = log_sigma[k]
-    return _root_action(q, visits), q[0].copy(), visits[0].copy()
+        _memorise(memo, n_pre, cell, lateral)
+        _backpropagate(tree, depth, truth[cell] - c_move * lateral)
+        _undo(mu, sigma, edits, n_log)
+    return _root_result(tree)
 
 
 @njit(cache=True)
@@ -797,10 +858,7 @@ def _tagged_score(
     tag: np.ndarray,
     base: int,
     root_score: np.ndarray,
-    prior: np.ndarray,
-    refinement: np.ndarray,
-    weight: np.ndarray,
-    sigma_new: np.ndarray,
+    sensor: _Sensor,
     coef: float,
     half_beta: float,
 ) -> float:
@@ -813,8 +871,8 @@ def _tagged_score(
     t = tag[idx]
     if t > base:
         a = t - base
-        m = prior[idx] + weight[a] * refinement[idx]
-        return _cell_score(kind, m, sigma_new[a], coef, half_beta, 0.0)
+        m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
+        return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
     return root_score[idx]
 
 
@@ -858,10 +916,7 @@ def _tagged_target(
     tag: np.ndarray,
     base: int,
     root_score: np.ndarray,
-    prior: np.ndarray,
-    refinement: np.ndarray,
-    weight: np.ndarray,
-    sigma_new: np.ndarray,
+    sensor: _Sensor,
     order: np.ndarray,
     bound: float,
 ) -> int:
@@ -889,9 +944,7 @@ def _tagged_target(
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        s = _tagged_score(
-            kind, idx, tag, base, root_score, prior, refinement, weight, sigma_new, coef, half_beta
-        )
+        s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
         v = s - lam * float(d)
         if v > best or (v == best and idx < target):
             best = v
@@ -906,10 +959,7 @@ def _tagged_target(
         row = i * cols
         for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
             idx = row + j
-            s = _tagged_score(
-                kind, idx, tag, base, root_score, prior, refinement, weight, sigma_new, coef,
-                half_beta,
-            )  # fmt: skip
+            s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
             v = s - lam * float(di + abs(j - cj))
             if v > best:
                 best = v
@@ -965,20 +1015,10 @@ def search_blackbox_local(
     :func:`_tagged_target`. Rollouts that start on the root belief are memoised per
     (cell, alt) as in :func:`search_blackbox`. Other arguments as there.
     """
-    n_max = _tree_capacity(iterations, z)
-    child = np.full((n_max, 5), -1, dtype=np.int64)
-    visits = np.zeros((n_max, 5), dtype=np.int64)
-    q = np.zeros((n_max, 5), dtype=np.float64)
-    total = np.zeros(n_max, dtype=np.float64)
-    node_cell = np.empty(n_max, dtype=np.int64)
-    node_alt = np.empty(n_max, dtype=np.int64)
-    path_node = np.empty(z + 1, dtype=np.int64)
-    path_action = np.empty(z + 1, dtype=np.int64)
+    tree = _new_tree(iterations, z, root)
+    sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     n_cells = rows * cols
-    root_score = np.empty(n_cells, dtype=np.float64)
-    for idx in range(n_cells):
-        root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
-    order = np.argsort(-root_score, kind="mergesort")
+    root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
     # rise[alt] bounds score − root score of every cell once the lowest sensing of the
     # iteration is at alt (a footprint sensed at a ≥ alt holds prior + w(a)·Δ, σ_new(a));
     # the relative margin covers the rounding of root score + rise
@@ -995,95 +1035,64 @@ def search_blackbox_local(
         rise[a] = top
     stride = z + 1
     tag = np.zeros(n_cells, dtype=np.int64)
-    memo_land = np.full(stride * n_cells, -1, dtype=np.int64)
-    memo_lat = np.empty(stride * n_cells, dtype=np.int64)
-    pre_key = np.empty(z + 1, dtype=np.int64)
-    pre_lat = np.empty(z + 1, dtype=np.int64)
-    node_cell[0] = root
-    node_alt[0] = z
-    n_nodes = 1
+    memo = _new_memo(z, n_cells)
     for it in range(iterations):
         base = it * stride
         node = 0
         depth = 0
         lateral = 0
         dirty = False  # a sensing of this iteration may have changed the belief
-        while node_alt[node] > 0:
-            a = _select(node, child, visits, q, total, c_uct)
-            path_node[depth] = node
-            path_action[depth] = a
+        while tree.alt[node] > 0:
+            a = _select(tree, node, c_uct)
+            tree.path_node[depth] = node
+            tree.path_action[depth] = a
             depth += 1
             if a != _NONE:
                 lateral += 1
-            nxt = child[node, a]
+            nxt = tree.child[node, a]
             expanded = nxt < 0
-            if expanded:
-                nxt = n_nodes
-                n_nodes += 1
-                child[node, a] = nxt
-                node_cell[nxt] = _move(node_cell[node], a, rows, cols)
-                node_alt[nxt] = node_alt[node] - 1
-            node = nxt
-            na = node_alt[node]
+            node = _expand(tree, node, a, rows, cols) if expanded else nxt
+            na = tree.alt[node]
             if na > 0 and not skip[na]:
                 _tag_footprint(
-                    tag, base + na, node_cell[node], na, rows, cols, span_ptr, span_di, span_lo,
+                    tag, base + na, tree.cell[node], na, rows, cols, span_ptr, span_di, span_lo,
                     span_hi,
                 )  # fmt: skip
                 dirty = True
             if expanded:
                 break
-        cell = node_cell[node]
-        alt = node_alt[node]
+        cell = tree.cell[node]
+        alt = tree.alt[node]
         n_pre = 0
         if alt > 0 and not dirty:
-            key = alt * n_cells + cell
-            if memo_land[key] >= 0:
-                lateral += memo_lat[key]
-                cell = memo_land[key]
-                alt = 0
-            else:
-                pre_key[0] = key
-                pre_lat[0] = lateral
-                n_pre = 1
+            cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             target = _tagged_target(
-                kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, prior,
-                refinement, weight, sigma_new, order, rise[alt],
+                kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, sensor,
+                order, rise[alt],
             )  # fmt: skip
             while alt > 0:
-                a = _step_toward(cell, target, rows, cols)
-                if a != _NONE:
-                    lateral += 1
-                cell = _move(cell, a, rows, cols)
+                cell, moved = _greedy_step(cell, target, rows, cols)
+                lateral += moved
                 alt -= 1
                 if alt == 0:
                     break
                 if skip[alt]:
                     if not dirty:
                         # still the root belief: this state's rollout is a function of (cell, alt)
-                        pre_key[n_pre] = alt * n_cells + cell
-                        pre_lat[n_pre] = lateral
-                        n_pre += 1
+                        n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                     continue  # nothing changes: the target stays the argmax (as when frozen)
-                before = _tagged_score(
-                    kind, target, tag, base, root_score, prior, refinement, weight, sigma_new,
-                    coef, half_beta,
-                )  # fmt: skip
+                before = _tagged_score(kind, target, tag, base, root_score, sensor, coef, half_beta)
                 _tag_footprint(
                     tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
                 )
                 dirty = True
-                after = _tagged_score(
-                    kind, target, tag, base, root_score, prior, refinement, weight, sigma_new,
-                    coef, half_beta,
-                )  # fmt: skip
+                after = _tagged_score(kind, target, tag, base, root_score, sensor, coef, half_beta)
                 if after >= before:
                     # only footprint cells can overtake the target (see _footprint_target)
                     fk = _footprint_best(
-                        kind, prior, refinement, cell, alt, rows, cols, lam, coef, half_beta,
-                        off_ptr, off_di, off_dj, weight, sigma_new, fb_idx, fb_val,
-                    )  # fmt: skip
+                        kind, sensor, cell, alt, rows, cols, lam, coef, half_beta, fb_idx, fb_val
+                    )
                     fi = fb_idx[fk]
                     fv = fb_val[fk]
                     ci = cell // cols
@@ -1094,16 +1103,8 @@ def search_blackbox_local(
                 else:
                     target = _tagged_target(
                         kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
-                        prior, refinement, weight, sigma_new, order, rise[alt],
+                        sensor, order, rise[alt],
                     )  # fmt: skip
-        for k in range(n_pre):
-            memo_land[pre_key[k]] = cell
-            memo_lat[pre_key[k]] = lateral - pre_lat[k]
-        g = truth[cell] - c_move * lateral
-        for k in range(depth):
-            n = path_node[k]
-            a = path_action[k]
-            visits[n, a] += 1
-            total[n] += 1.0
-            q[n, a] += (g - q[n, a]) / visits[n, a]
-    return _root_action(q, visits), q[0].copy(), visits[0].copy()
+        _memorise(memo, n_pre, cell, lateral)
+        _backpropagate(tree, depth, truth[cell] - c_move * lateral)
+    return _root_result(tree)

@@ -30,6 +30,18 @@ def measure(spec: PolicySpec, params: Params, episodes: int) -> np.ndarray:
     return np.asarray(times)
 
 
+def cpu_name() -> str:
+    """The processor's model name (Linux), else the platform's machine type."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
 def main() -> None:
     """Print the compute-time table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -37,14 +49,14 @@ def main() -> None:
     parser.add_argument("--policies", default=",".join(HEURISTIC_POLICIES))
     args = parser.parse_args()
     params = Params()
-    print(f"# decision time, {args.episodes} episodes, default parameters, {platform.processor()}")
-    print(f"| {'policy':<28} | {'mean (ms)':>9} | {'median (ms)':>11} | {'p99 (ms)':>8} |")
-    print(f"|{'-' * 30}|{'-' * 11}|{'-' * 13}|{'-' * 10}|")
+    print(f"# decision time, {args.episodes} episodes, default parameters, {cpu_name()}")
+    print(f"| {'policy':<42} | {'mean (ms)':>9} | {'median (ms)':>11} | {'p99 (ms)':>8} |")
+    print(f"|{'-' * 44}|{'-' * 11}|{'-' * 13}|{'-' * 10}|")
     for text in args.policies.split(","):
         spec = PolicySpec.parse(text)
         ms = measure(spec, params, args.episodes) * 1e3
         print(
-            f"| {spec.label + ' (' + spec.key + ')':<28} | {ms.mean():9.4f} | "
+            f"| {spec.label + ' (' + spec.key + ')':<42} | {ms.mean():9.4f} | "
             f"{np.median(ms):11.4f} | {np.percentile(ms, 99):8.4f} |"
         )
 

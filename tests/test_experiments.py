@@ -117,6 +117,23 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path: Path) -> None:
     )
 
 
+def test_dask_address_joins_a_running_cluster(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    experiment = parse_experiment(SMALL, "small")
+    run_experiment(experiment, tmp_path / "serial", executor="serial", progress=False)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        run_experiment(
+            experiment, tmp_path / "joined", executor="dask", address=cluster.scheduler_address,
+            progress=False,
+        )  # fmt: skip
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1")
+    pd.testing.assert_frame_equal(
+        _stable(load_episodes(tmp_path / "serial")), _stable(load_episodes(tmp_path / "joined"))
+    )
+
+
 def test_existing_results_need_resume(tmp_path: Path) -> None:
     experiment = parse_experiment(SMALL, "small")
     run_experiment(experiment, tmp_path, executor="serial", progress=False)

@@ -131,7 +131,7 @@ def _dask(tasks: list[Task], workers: int, address: str | None) -> Iterator[tupl
         client = Client(cluster)
     else:
         try:
-            client = Client(address, timeout=30)
+            client = Client(address, timeout=10)
         except OSError as exc:
             raise TouchdownError(f"cannot reach the Dask scheduler at {address} ({exc})") from None
     try:

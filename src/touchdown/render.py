@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -26,6 +25,7 @@ from numpy.typing import NDArray
 from PIL import Image
 
 from touchdown.errors import TouchdownError
+from touchdown.files import atomic_write, check_writable
 from touchdown.grid import NONE, footprint_radius, unravel
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
@@ -392,13 +392,6 @@ def _quantized(frames: list[NDArray[np.uint8]]) -> list[Image.Image]:
     ]
 
 
-def _atomic_target(path: Path) -> tuple[int, str]:
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise TouchdownError(f"cannot write {path}: directory {directory} does not exist")
-    return tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=directory)
-
-
 def check_picture_path(path: str | os.PathLike[str]) -> Path:
     """Refuse an output name that is not .png or .gif, or whose directory is missing."""
     out = Path(path)
@@ -407,10 +400,7 @@ def check_picture_path(path: str | os.PathLike[str]) -> Path:
             f"cannot write {out}: unknown picture type {out.suffix or '(none)'!r} "
             f"(use {' or '.join(PICTURE_SUFFIXES)})"
         )
-    directory = out.parent if str(out.parent) else Path(".")
-    if not directory.is_dir():
-        raise TouchdownError(f"cannot write {out}: directory {directory} does not exist")
-    return out
+    return check_writable(out)
 
 
 def save_episode_picture(
@@ -426,9 +416,8 @@ def save_episode_picture(
     renamed when complete, so a failure leaves no half-written picture.
     """
     out = check_picture_path(path)
-    fd, tmp = _atomic_target(out)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
         if out.suffix.lower() == ".png":
             summary_figure(record, terrain, params, title).savefig(tmp, format="png")
         else:
@@ -443,8 +432,6 @@ def save_episode_picture(
                 duration=durations,
                 loop=0,
             )
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(out, write)
     return out

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -14,6 +13,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from touchdown.errors import TouchdownError
+from touchdown.files import atomic_write
 from touchdown.params import Params
 
 Array = NDArray[np.float64]
@@ -177,17 +177,12 @@ def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
         arrays["start"] = np.array(terrain.start, dtype=np.int64)
     if terrain.sigma_noise is not None:
         arrays["sigma_noise"] = np.array(terrain.sigma_noise, dtype=np.float64)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise TouchdownError(f"cannot write {path}: directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as handle:
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as handle:
             np.savez(handle, **arrays)  # type: ignore[arg-type]
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(path, write)
 
 
 def load_terrain(path: str | os.PathLike[str]) -> Terrain:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
 import click
@@ -18,6 +19,7 @@ from touchdown.cli.options import (
     terrain_option,
 )
 from touchdown.errors import TouchdownError
+from touchdown.files import atomic_write, check_writable
 from touchdown.params import Params
 from touchdown.policies import HEURISTIC_POLICIES, LABELS, PolicySpec, policy_names
 from touchdown.simulate import run_episode
@@ -30,9 +32,12 @@ from touchdown.terrain import (
     save_terrain,
 )
 
+#: Figure formats ``compare --figure`` writes.
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
 
 @cli.command()
-@click.option("--seed", type=int, required=True, help="Base seed S of the sweep.")
+@click.option("--seed", type=click.IntRange(min=0), required=True, help="Base seed S of the sweep.")
 @click.option(
     "--grid",
     type=click.IntRange(min=0),
@@ -118,8 +123,16 @@ def parse_policies(text: str) -> list[PolicySpec]:
 @click.option(
     "--grids", type=click.IntRange(min=1), default=200, show_default=True, help="Number of grids N."
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Base seed of the grids.")
-@click.option("--figure", type=click.Path(dir_okay=False), help="Write the figure (PNG) here.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Base seed of the grids.",
+)
+@click.option(
+    "--figure", type=click.Path(dir_okay=False), help="Write the figure here (.png, .pdf or .svg)."
+)
 @click.option(
     "--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the summary table (CSV) here."
 )
@@ -131,6 +144,10 @@ def compare(
     specs = parse_policies(policies)
     changes, _ = pop_problem(kwargs)
     params = Params(**changes)
+    if csv_path:
+        check_writable(csv_path)
+    if figure:
+        check_figure_path(figure)
     rows = episode_rows(params, specs, seed, range(grids))
     table = summary_table(pd.DataFrame(rows), params.beta)
     click.echo(
@@ -138,17 +155,28 @@ def compare(
     )
     click.echo(format_summary(table))
     if csv_path:
-        table.to_csv(csv_path, index=False)
+        atomic_write(csv_path, lambda tmp: table.to_csv(tmp, index=False))
     if figure:
         from touchdown.plots import primary_figure
 
-        primary_figure(
-            table,
-            figure,
+        title = (
             f"Landing value over {grids} grids, k = {params.k:g}, "
-            f"σ_noise = {params.sigma_noise:g} (95 % bootstrap intervals)",
+            f"σ_noise = {params.sigma_noise:g} (95 % bootstrap intervals)"
         )
+        fmt = Path(figure).suffix.lstrip(".").lower()
+        atomic_write(figure, lambda tmp: primary_figure(table, tmp, title, fmt=fmt))
         click.echo(f"wrote {figure}")
+
+
+def check_figure_path(path: str) -> None:
+    """Refuse a figure name matplotlib cannot write, before any episode runs."""
+    check_writable(path)
+    suffix = Path(path).suffix.lstrip(".").lower()
+    if suffix not in FIGURE_FORMATS:
+        raise TouchdownError(
+            f"cannot write {path}: unknown figure type {suffix or '(none)'!r} "
+            f"(use {', '.join(FIGURE_FORMATS)})"
+        )
 
 
 def format_summary(table: pd.DataFrame) -> str:

@@ -8,9 +8,9 @@ heuristics-only run) is reported as missing, never invented.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from touchdown.experiments.runner import load_episodes  # noqa: E402
+from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
 from touchdown.plots import is_reference, primary_figure  # noqa: E402
 from touchdown.policies import PAPER_POLICIES, PolicySpec  # noqa: E402
@@ -47,9 +48,9 @@ class Report:
         """Save ``fig`` as PNG and PDF; return the Markdown image line."""
         (self.out / "figures").mkdir(parents=True, exist_ok=True)
         for ext in ("png", "pdf"):
-            _atomic(
-                lambda p, e=ext: fig.savefig(p, dpi=130, format=e),
+            atomic_write(
                 self.out / "figures" / f"{name}.{ext}",
+                functools.partial(fig.savefig, dpi=130, format=ext),
             )
         plt.close(fig)
         return f"![{name}](figures/{name}.png)"
@@ -59,21 +60,15 @@ class Report:
         tables = self.out / "tables"
         tables.mkdir(parents=True, exist_ok=True)
         markdown = frame.to_markdown(index=False, floatfmt=floatfmt)
-        _atomic(lambda p: Path(p).write_text(markdown + "\n"), tables / f"{name}.md")
-        _atomic(lambda p: frame.to_csv(p, index=False), tables / f"{name}.csv")
+        atomic_write(tables / f"{name}.md", lambda p: p.write_text(markdown + "\n"))
+        atomic_write(tables / f"{name}.csv", lambda p: frame.to_csv(p, index=False))
         latex = frame.to_latex(index=False, float_format=lambda v: format(v, floatfmt))
-        _atomic(lambda p: Path(p).write_text(latex), tables / f"{name}.tex")
+        atomic_write(tables / f"{name}.tex", lambda p: p.write_text(latex))
         return markdown + f"\n\n(Also as [CSV](tables/{name}.csv) and [LaTeX](tables/{name}.tex).)"
 
     def add(self, text: str) -> None:
         """Append a Markdown block."""
         self.sections.append(text)
-
-
-def _atomic(write: object, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    write(tmp)  # type: ignore[operator]
-    os.replace(tmp, path)
 
 
 def _regime(frame: pd.DataFrame, k: float, sigma: float) -> pd.DataFrame:
@@ -137,7 +132,8 @@ def write_report(out: str | Path) -> Path:
     heatmap_product(report, evals)
     claims_product(report, evals, tuning, headline)
     path = out / "REPORT.md"
-    _atomic(lambda p: Path(p).write_text("\n\n".join(report.sections) + "\n"), path)
+    text = "\n\n".join(report.sections) + "\n"
+    atomic_write(path, lambda p: p.write_text(text))
     return path
 
 
@@ -156,8 +152,9 @@ def primary_product(report: Report, evals: pd.DataFrame) -> pd.DataFrame | None:
         "(95 % bootstrap intervals)"
     )
     for ext in ("png", "pdf"):
-        _atomic(
-            lambda p, e=ext: primary_figure(table, p, title, fmt=e), fig_path / f"primary.{ext}"
+        atomic_write(
+            fig_path / f"primary.{ext}",
+            functools.partial(primary_figure, table, title=title, fmt=ext),
         )
     shown = table[
         [

@@ -22,6 +22,7 @@ import pandas as pd
 
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import Experiment, Study
+from touchdown.files import atomic_write
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
 from touchdown.sweep import EPISODE_COLUMNS, episode_rows
@@ -84,13 +85,7 @@ def run_task(task: Task) -> pd.DataFrame:
 
 def write_shard(frame: pd.DataFrame, path: Path) -> None:
     """Write a shard atomically: a temporary file renamed when complete."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
 def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
@@ -211,9 +206,8 @@ def run_experiment(
         stored = json.loads((out / "experiment.json").read_text())
         _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
     episodes_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".experiment.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2, default=str))
-    os.replace(tmp, out / "experiment.json")
+    text = json.dumps(manifest, indent=2, default=str)
+    atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))
     tasks = pending_tasks(experiment, out)
     total = sum(t.episodes for t in tasks)
     if not tasks:

@@ -148,3 +148,9 @@ def test_touchdown_reveals_only_the_landed_cell():
     other[5, 6] = False
     np.testing.assert_array_equal(b.sigma[other], before.sigma[other])
     np.testing.assert_array_equal(b.mu[other], before.mu[other])
+
+
+@pytest.mark.parametrize("k", [1e-17, 1e-12, 1e-8])
+def test_schedule_tends_to_linear_as_k_tends_to_zero(k):
+    for z in range(0, 21):
+        assert schedule(z, 20, k) == pytest.approx(1 - z / 20, abs=1e-7)

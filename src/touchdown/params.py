@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -13,6 +14,22 @@ from touchdown.errors import TouchdownError
 #: of base seed 1 (evaluation uses seed 0). The sweep is the "Tuning of λ_explore" section of
 #: ``docs/results/REPORT.md`` (study ``lambda-sweep`` of the ``paper`` preset).
 TUNED_LAMBDA_EXPLORE = 0.03
+
+
+_INT_FIELDS = ("rows", "cols", "z0", "z_upd")
+_FLOAT_FIELDS = (
+    "c_move",
+    "sigma_noise",
+    "theta",
+    "k",
+    "beta",
+    "alpha",
+    "lambda_travel",
+    "lambda_explore",
+    "prior_smoothing",
+    "prior_min",
+    "prior_max",
+)
 
 
 @dataclass(frozen=True)
@@ -58,8 +75,27 @@ class Params:
     prior_max: float = 10.0
 
     def __post_init__(self) -> None:
+        for name in _INT_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise TouchdownError(f"{name} must be an integer, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name in _FLOAT_FIELDS:
+            value = getattr(self, name)
+            if value is None and name == "lambda_travel":
+                continue
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TouchdownError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise TouchdownError(f"{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, float(value))
         if self.start is not None:
-            object.__setattr__(self, "start", (int(self.start[0]), int(self.start[1])))
+            start = tuple(self.start)
+            if len(start) != 2 or not all(
+                isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in start
+            ):
+                raise TouchdownError(f"start must be two integers, got {self.start!r}")
+            object.__setattr__(self, "start", (int(start[0]), int(start[1])))
         self.validate()
 
     def validate(self) -> None:
@@ -86,9 +122,6 @@ class Params:
             checks.append(
                 (self.lambda_travel >= 0, f"lambda_travel must be >= 0, got {self.lambda_travel}")
             )
-        for field_value in (self.c_move, self.sigma_noise, self.theta, self.k, self.beta):
-            if not math.isfinite(field_value):
-                raise TouchdownError(f"parameters must be finite, got {field_value}")
         for ok, message in checks:
             if not ok:
                 raise TouchdownError(message)

@@ -21,7 +21,8 @@ def schedule(z: float, z_upd: float, k: float) -> float:
         return 0.0
     if k == 0:
         return 1.0 - z / z_upd
-    return (math.exp(-k * z / z_upd) - math.exp(-k)) / (1.0 - math.exp(-k))
+    # (e^(−kz/z_upd) − e^(−k)) / (1 − e^(−k)) written with expm1, exact also for tiny k.
+    return (math.expm1(-k * z / z_upd) - math.expm1(-k)) / -math.expm1(-k)
 
 
 def sigma_after(z: float, params: Params) -> float:

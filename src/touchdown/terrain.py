@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 import os
 import zipfile
 from collections.abc import Callable
@@ -87,7 +88,12 @@ class Terrain:
         object.__setattr__(self, "prior", prior)
         object.__setattr__(self, "refinement", refinement)
         if self.start is not None:
-            i, j = (int(v) for v in self.start)
+            start = tuple(self.start)
+            if len(start) != 2 or not all(
+                isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in start
+            ):
+                raise TouchdownError(f"start must be two integers, got {self.start!r}")
+            i, j = (int(v) for v in start)
             if not (0 <= i < prior.shape[0] and 0 <= j < prior.shape[1]):
                 raise TouchdownError(f"start ({i}, {j}) is outside the {prior.shape} grid")
             object.__setattr__(self, "start", (i, j))
@@ -209,7 +215,8 @@ def load_terrain(path: str | os.PathLike[str]) -> Terrain:
     sigma_noise: float | None = None
     if "sigma_noise" in contents:
         raw = np.asarray(contents["sigma_noise"])
-        if raw.size != 1 or not np.issubdtype(raw.dtype, np.number):
+        real = np.issubdtype(raw.dtype, np.floating) or np.issubdtype(raw.dtype, np.integer)
+        if raw.size != 1 or not real:
             raise TouchdownError(f"terrain file {path}: 'sigma_noise' must be one number")
         sigma_noise = float(raw.reshape(()))
     try:

@@ -51,12 +51,14 @@ def footprint_radius(z: float, theta: float) -> float:
 
 
 @lru_cache(maxsize=4096)
-def _disk(z: float, theta: float) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
+def footprint_disk(
+    z: float, theta: float, cap: int
+) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
     """Half-width R and the ``[2R+1, 2R+1]`` mask (bool and 0/1 float) of offsets within
-    r(z) of the centre.
+    r(z) of the centre (§3), R at most ``cap`` (offsets beyond the grid never matter).
     """
     r = footprint_radius(z, theta) + FOOTPRINT_EPS
-    half = int(math.floor(r))
+    half = min(int(math.floor(r)), cap)
     offsets = np.arange(-half, half + 1, dtype=np.float64)
     disk = np.sqrt(offsets[:, None] ** 2 + offsets[None, :] ** 2) <= r
     weights = disk.astype(np.float64)
@@ -73,7 +75,7 @@ def footprint_window(
     Returns ``(rows, cols, mask)`` such that ``array[rows, cols][mask]`` are exactly the cells
     whose Euclidean distance from ``cell`` is at most r(z) (compared as ``dist <= r + 1e-9``).
     """
-    half, disk, _ = _disk(z, theta)
+    half, disk, _ = footprint_disk(z, theta, max(shape) - 1)
     i, j = cell
     i0, i1 = max(i - half, 0), min(i + half + 1, shape[0])
     j0, j1 = max(j - half, 0), min(j + half + 1, shape[1])
@@ -85,7 +87,7 @@ def footprint_sum(
     values: NDArray[np.float64], cell: tuple[int, int], z: float, theta: float
 ) -> float:
     """Σ of ``values`` over the footprint F(cell, z) (§3), as one dot product on its window."""
-    half, _, weights = _disk(z, theta)
+    half, _, weights = footprint_disk(z, theta, max(values.shape) - 1)
     i, j = cell
     i0, i1 = max(i - half, 0), min(i + half + 1, values.shape[0])
     j0, j1 = max(j - half, 0), min(j + half + 1, values.shape[1])
@@ -103,7 +105,7 @@ def footprint_mask(
     return mask
 
 
-@lru_cache(maxsize=8192)
+@lru_cache(maxsize=2048)
 def l1_distance(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[np.float64]:
     """d(c) = |c_i − i| + |c_j − j| for every cell c, as float64 (§5). Cached, read-only."""
     di = np.abs(np.arange(shape[0], dtype=np.float64) - cell[0])
@@ -118,7 +120,7 @@ def reachable_mask(cell: tuple[int, int], z: int, shape: tuple[int, int]) -> NDA
     return l1_distance(cell, shape) <= z
 
 
-@lru_cache(maxsize=8192)
+@lru_cache(maxsize=2048)
 def step_toward_table(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[np.int8]:
     """a(c) for every target c: the action whose next cell is nearest to c (§5). Cached.
 

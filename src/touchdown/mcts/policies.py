@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -10,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.errors import TouchdownError
-from touchdown.grid import FOOTPRINT_EPS, footprint_radius, reachable_mask
+from touchdown.grid import footprint_disk, reachable_mask
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
@@ -52,24 +51,22 @@ class SearchResult:
 
 
 def footprint_offsets(
-    z_max: int, theta: float
+    z_max: int, theta: float, cap: int
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
 
-    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. The same
-    comparison as :func:`touchdown.grid.footprint_window` (``dist <= r + 1e-9``).
+    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. Read off
+    :func:`touchdown.grid.footprint_disk`, so the rule is the one of the native sensing;
+    offsets are at most ``cap`` (beyond the grid from every cell).
     """
     ptr = [0]
     all_di: list[NDArray[np.int64]] = []
     all_dj: list[NDArray[np.int64]] = []
     for z in range(z_max + 1):
-        r = footprint_radius(z, theta) + FOOTPRINT_EPS
-        reach = int(math.floor(r))
-        d = np.arange(-reach, reach + 1, dtype=np.float64)
-        inside = np.sqrt(d[:, None] ** 2 + d[None, :] ** 2) <= r
-        ii, jj = np.nonzero(inside)
-        all_di.append((ii - reach).astype(np.int64))
-        all_dj.append((jj - reach).astype(np.int64))
+        half, disk, _ = footprint_disk(z, theta, cap)
+        ii, jj = np.nonzero(disk)
+        all_di.append((ii - half).astype(np.int64))
+        all_dj.append((jj - half).astype(np.int64))
         ptr.append(ptr[-1] + len(ii))
     return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
 
@@ -150,7 +147,9 @@ class MCTSPolicy:
             self._coef = evar_coefficient(p.alpha)
         else:
             self._coef = 0.0
-        self._off_ptr, self._off_di, self._off_dj = footprint_offsets(p.z0, p.theta)
+        self._off_ptr, self._off_di, self._off_dj = footprint_offsets(
+            p.z0, p.theta, max(p.rows, p.cols) - 1
+        )
         self._spans = footprint_spans(self._off_ptr, self._off_di, self._off_dj)
         self._weight = np.array([schedule(z, p.z_upd, p.k) for z in range(p.z0 + 1)])
         self._sigma_new = np.array([sigma_after(z, p) for z in range(p.z0 + 1)])

@@ -122,7 +122,7 @@ def test_dask_address_joins_a_running_cluster(tmp_path: Path) -> None:
     experiment = parse_experiment(SMALL, "small")
     run_experiment(experiment, tmp_path / "serial", executor="serial", progress=False)
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         run_experiment(
             experiment, tmp_path / "joined", executor="dask", address=cluster.scheduler_address,
@@ -234,3 +234,21 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path: Path, capsys) -> None:
     assert "--resume" in capsys.readouterr().err
     assert main([*argv, "--out", str(out), "--resume"]) == 0  # nothing left to run
     assert len(load_episodes(out)) == 2 * 14
+
+
+def test_report_of_an_experiment_without_the_papers_policies(tmp_path: Path) -> None:
+    data = {**SMALL, "study": [{**SMALL["study"][0], "sigma_noise": [1.0, 5.0],
+                                "policies": ["evar"]}]}  # fmt: skip
+    run_experiment(parse_experiment(data, "e"), tmp_path, executor="serial", progress=False)
+    text = write_report(tmp_path).read_text()
+    assert "## (e) Heat maps over k × σ_noise\n\nMissing" in text
+    assert "not tested (rows missing)" in text
+
+
+def test_resume_with_another_block_size_is_refused(tmp_path: Path) -> None:
+    experiment = parse_experiment(SMALL, "small")
+    run_experiment(experiment, tmp_path, executor="serial", progress=False)
+    reblocked = {**SMALL, "study": [{**SMALL["study"][0], "block": 2}]}
+    with pytest.raises(TouchdownError, match="different experiment"):
+        run_experiment(parse_experiment(reblocked, "b"), tmp_path, executor="serial",
+                       progress=False, resume=True)  # fmt: skip

@@ -24,11 +24,6 @@ ACTION_DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 FOOTPRINT_EPS = 1e-9
 
 
-def action_index(name: str) -> int:
-    """Index of an action name in SPEC order."""
-    return ACTIONS.index(name)
-
-
 def is_lateral(action: int) -> bool:
     """Whether an action is one of the four lateral moves (each costs c_move, even saturated)."""
     return action != NONE

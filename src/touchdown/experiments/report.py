@@ -11,9 +11,9 @@ from __future__ import annotations
 import functools
 import json
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from touchdown.errors import TouchdownError  # noqa: E402
 from touchdown.experiments.runner import load_episodes  # noqa: E402
 from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
@@ -33,7 +34,8 @@ HEADLINE = (15.0, 5.0)
 GAP_REGIMES = [(k, s) for k in (0.0, 4.0, 15.0) for s in (0.5, 2.0, 5.0)]
 #: The paper's figure order: 8 heuristics, 5 MCTS, then the exact oracle.
 PAPER_ORDER = PAPER_POLICIES
-REFERENCE_KEYS = ("mcts-oracle", "mcts-blackbox", "oracle-exact")
+#: The mean-targeting baselines; every other heuristic of the paper is risk-averse.
+MEAN_POLICIES = ("mean", "mean:explore")
 
 
 @dataclass
@@ -76,8 +78,8 @@ def _regime(frame: pd.DataFrame, k: float, sigma: float) -> pd.DataFrame:
 
 
 def _dedupe(frame: pd.DataFrame) -> pd.DataFrame:
-    """One copy of each (k, σ, grid, policy): the first study that ran it."""
-    return frame.drop_duplicates(["k", "sigma_noise", "grid", "policy"], keep="first")
+    """One copy of each (seed, k, σ, grid, policy): the first study that ran it."""
+    return frame.drop_duplicates(["seed", "k", "sigma_noise", "grid", "policy"], keep="first")
 
 
 def _ordered(table: pd.DataFrame) -> pd.DataFrame:
@@ -99,10 +101,19 @@ def _metrics(values: np.ndarray, beta: float) -> tuple[float, float, float]:
     return float(np.mean(values)), p1(values), float(certainty_equivalent(values, beta))
 
 
+def _manifest(out: Path) -> dict[str, Any]:
+    path = out / "experiment.json"
+    if not path.is_file():
+        raise TouchdownError(
+            f"{out} has no experiment.json (not a folder written by touchdown run)"
+        )
+    return dict(json.loads(path.read_text()))
+
+
 def headline_table(out: str | Path) -> pd.DataFrame | None:
     """The summary table of the headline regime (k = 15, σ_noise = 5), or None if absent."""
     rows = load_episodes(out)
-    manifest = json.loads((Path(out) / "experiment.json").read_text())
+    manifest = _manifest(Path(out))
     frame = _regime(_dedupe(rows[rows["role"] == "eval"]), *HEADLINE)
     if frame.empty:
         return None
@@ -113,7 +124,7 @@ def write_report(out: str | Path) -> Path:
     """Write ``OUT/REPORT.md`` and its figures and tables; return the report's path."""
     out = Path(out)
     rows = load_episodes(out)
-    manifest = json.loads((out / "experiment.json").read_text())
+    manifest = _manifest(out)
     beta = float(manifest["params"]["beta"])
     report = Report(out, beta)
     evals = _dedupe(rows[rows["role"] == "eval"])
@@ -259,10 +270,6 @@ def gap_product(report: Report, evals: pd.DataFrame) -> None:
         "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
         "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
     )
-
-
-def _alpha_of(policy: str) -> float:
-    return float(PolicySpec.parse(policy).alpha or math.nan)
 
 
 def alpha_table(tuning: pd.DataFrame, beta: float) -> pd.DataFrame:
@@ -432,6 +439,14 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
     ks = sorted(grid["k"].unique())
     sigmas = sorted(grid["sigma_noise"].unique())
     heuristics = [p for p in PAPER_ORDER[:8] if p in set(grid["policy"])]
+    risk_averse = [p for p in heuristics if p not in MEAN_POLICIES]
+    present = set(grid["policy"])
+    if not risk_averse or "mean" not in present or "oracle-exact" not in present:
+        report.add(
+            "## (e) Heat maps over k × σ_noise\n\nMissing: needs `mean`, `oracle-exact` and at "
+            "least one of the paper's risk-averse heuristics in every regime."
+        )
+        return
     fig, axes = plt.subplots(2, 4, figsize=(16, 7.5), sharex=True, sharey=True)
     gaps = {}
     for policy in heuristics:
@@ -439,7 +454,7 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
         exact = grid[grid["policy"] == "oracle-exact"].pivot(
             index="k", columns="sigma_noise", values="CE"
         )
-        gaps[policy] = (exact - sub).reindex(index=ks, columns=sigmas) if not exact.empty else sub
+        gaps[policy] = (exact - sub).reindex(index=ks, columns=sigmas)
     vmax = max(float(np.nanmax(g.to_numpy())) for g in gaps.values())
     image = None
     for ax, policy in zip(axes.flat, heuristics, strict=False):
@@ -468,7 +483,7 @@ def heatmap_product(report: Report, evals: pd.DataFrame) -> None:
     gap_image = report.figure(fig, "heatmap_ce_gap")
 
     mean_rows = grid[grid["policy"] == "mean"].set_index(["k", "sigma_noise"])
-    risk = grid[grid["policy"].isin(heuristics[2:])]
+    risk = grid[grid["policy"].isin(risk_averse)]
     best = risk.loc[risk.groupby(["k", "sigma_noise"])["CE"].idxmax()].set_index(
         ["k", "sigma_noise"]
     )
@@ -578,6 +593,7 @@ def claims_product(
         )
         heur = [p for p in PAPER_ORDER[:8] if p in stats]
         best_mean = max(heur, key=lambda p: get(p, "mean"))
+        risk = [p for p in heur if p not in MEAN_POLICIES]
         claim(
             "Mean targeting fares well on the average landing value (within 0.25 of the best "
             "heuristic's mean)",
@@ -589,10 +605,10 @@ def claims_product(
             "…but is weaker in the lower tail: Mean has a lower P1 and CE than the best "
             "risk-averse heuristic",
             f"Mean P1 {get('mean', 'p1'):.2f}, CE {get('mean', 'ce'):.2f}; best P1 "
-            f"{max(get(p, 'p1') for p in heur[2:]):.2f}, best CE "
-            f"{max(get(p, 'ce') for p in heur[2:]):.2f}",
-            get("mean", "p1") < max(get(p, "p1") for p in heur[2:])
-            and get("mean", "ce") < max(get(p, "ce") for p in heur[2:]),
+            f"{max(get(p, 'p1') for p in risk):.2f}, best CE "
+            f"{max(get(p, 'ce') for p in risk):.2f}",
+            get("mean", "p1") < max(get(p, "p1") for p in risk)
+            and get("mean", "ce") < max(get(p, "ce") for p in risk),
         )
     else:
         claim("Risk-averse policies beat Mean on P1 and CE at k=15, σ=5", "", None)
@@ -649,7 +665,7 @@ def claims_product(
                 all(pairs),
             )
         mean_ce = grid[grid["policy"] == "mean"].set_index(["k", "sigma_noise"])["CE"]
-        risk = grid[grid["policy"].isin(PAPER_ORDER[2:8])]
+        risk = grid[grid["policy"].isin([p for p in PAPER_ORDER[:8] if p not in MEAN_POLICIES])]
         if not risk.empty and len(mean_ce) > 1:
             best = risk.groupby(["k", "sigma_noise"])["CE"].max()
             gain = (best - mean_ce).dropna()
@@ -772,8 +788,3 @@ def claims_product(
         "## (f) Claims of the paper, tested here\n\nDefaults are SPEC's; none was changed to "
         "make a claim hold.\n\n" + report.table(pd.DataFrame(claims), "claims")
     )
-
-
-def policies_in(frame: pd.DataFrame) -> Sequence[str]:
-    """Policy keys present in ``frame``, in the paper's order."""
-    return list(_ordered(pd.DataFrame({"policy": frame["policy"].unique()}))["policy"])

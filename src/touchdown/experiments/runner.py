@@ -21,7 +21,7 @@ from typing import Any
 import pandas as pd
 
 from touchdown.errors import TouchdownError
-from touchdown.experiments.config import Experiment, Study
+from touchdown.experiments.config import Experiment
 from touchdown.files import atomic_write
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
@@ -121,7 +121,7 @@ def _dask(tasks: list[Task], workers: int, address: str | None) -> Iterator[tupl
     cluster = None
     if address is None:
         cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
         )
         client = Client(cluster)
     else:
@@ -271,6 +271,7 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
                 "role": s.role,
                 "seed": s.seed,
                 "grids": s.grids,
+                "block": s.block,
                 "k": list(s.k),
                 "sigma_noise": list(s.sigma_noise),
                 "policies": [p.key for p in s.policies],
@@ -290,11 +291,3 @@ def load_episodes(out: str | Path) -> pd.DataFrame:
     return frame.sort_values(
         ["study", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
     ).reset_index(drop=True)
-
-
-def study_of(experiment: Experiment, name: str) -> Study:
-    """The study called ``name``."""
-    for study in experiment.studies:
-        if study.name == name:
-            return study
-    raise TouchdownError(f"no study {name!r}")

@@ -157,6 +157,19 @@ def _bad_cases(tmp_path, terrain_file):
             ["episode", "--terrain", terrain_file, "--policy", "mean", "--rows", 99],
             "--rows 99",
         ),
+        "mcts setting on a one-step policy": (
+            ["episode", "--terrain", terrain_file, "--policy", "mean", "--iterations", 5],
+            "--iterations",
+        ),
+        "rollout score on a non-blackbox policy": (
+            ["episode", "--terrain", terrain_file, "--policy", "mcts-mean", "--score", "cvar"],
+            "--score",
+        ),
+        "negative seed": (["terrain", "--seed", -1, "--out", tmp_path / "n.npz"], "--seed"),
+        "compare figure of unknown type": (
+            ["compare", "--grids", 1, "--figure", tmp_path / "f.xyz"],
+            "xyz",
+        ),
         "unknown experiment": (["run", "nowhere.toml", "--out", tmp_path / "o"], "nowhere"),
         "report of an empty folder": (["report", tmp_path], "no episode shards"),
     }
@@ -175,6 +188,10 @@ CASES = [
     "bad policy option",
     "terrain start outside grid",
     "rows contradict the file",
+    "mcts setting on a one-step policy",
+    "rollout score on a non-blackbox policy",
+    "negative seed",
+    "compare figure of unknown type",
     "unknown experiment",
     "report of an empty folder",
 ]

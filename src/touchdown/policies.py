@@ -58,6 +58,18 @@ class PolicySpec:
             raise TouchdownError(f"unknown score {self.score!r} (known: {', '.join(SCORES)})")
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
+        is_mcts = self.name.startswith("mcts-")
+        if not is_mcts and (self.iterations is not None or self.exploration_constant is not None):
+            raise TouchdownError(
+                f"--iterations and --exploration-constant apply to mcts-* policies, "
+                f"not {self.name!r}"
+            )
+        if self.score is not None and self.name != "mcts-blackbox":
+            raise TouchdownError(f"--score applies to mcts-blackbox, not {self.name!r}")
+        if self.lambda_explore is not None and not self.explore:
+            raise TouchdownError(
+                f"lambda_explore applies to exploratory planners ({self.name}:explore)"
+            )
         if self.explore and self.name not in SCORES:
             raise TouchdownError(f"--explore applies to one-step planners, not {self.name!r}")
 

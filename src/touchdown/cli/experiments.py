@@ -14,6 +14,7 @@ from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, load_experiment
 from touchdown.experiments.runner import (
     EXECUTORS,
+    check_out,
     estimate_seconds,
     pending_tasks,
     plan_tasks,
@@ -66,7 +67,8 @@ def _run(
         experiment = experiment.with_grids(grids)
     if address is not None and executor != "dask":
         raise TouchdownError("--address needs --executor dask")
-    n_workers = workers or os.cpu_count() or 1
+    n_workers = 1 if executor == "serial" else (workers or os.cpu_count() or 1)
+    check_out(experiment, out, resume)  # refuse before spending time on an estimate
     tasks = pending_tasks(experiment, out) if resume else plan_tasks(experiment)
     episodes = sum(t.episodes for t in tasks)
     click.echo(

@@ -175,6 +175,20 @@ def pending_tasks(experiment: Experiment, out: str | Path) -> list[Task]:
     return [t for t in plan_tasks(experiment) if t.shard_name not in done]
 
 
+def check_out(experiment: Experiment, out: str | Path, resume: bool) -> dict[str, Any]:
+    """Refuse an OUT that holds results (without ``resume``) or another experiment (with it);
+    return the manifest to store.
+    """
+    out = Path(out)
+    if finished_shards(out) and not resume:
+        raise TouchdownError(f"{out} already holds results; use --resume to continue it")
+    manifest = _manifest(experiment)
+    if resume and (out / "experiment.json").is_file():
+        stored = json.loads((out / "experiment.json").read_text())
+        _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
+    return manifest
+
+
 def run_experiment(
     experiment: Experiment,
     out: str | Path,
@@ -198,13 +212,7 @@ def run_experiment(
         raise TouchdownError(f"workers must be >= 1, got {workers}")
     out = Path(out)
     episodes_dir = out / "episodes"
-    existing = finished_shards(out)
-    if existing and not resume:
-        raise TouchdownError(f"{out} already holds results; use --resume to continue it")
-    manifest = _manifest(experiment)
-    if resume and (out / "experiment.json").is_file():
-        stored = json.loads((out / "experiment.json").read_text())
-        _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
+    manifest = check_out(experiment, out, resume)
     episodes_dir.mkdir(parents=True, exist_ok=True)
     text = json.dumps(manifest, indent=2, default=str)
     atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))

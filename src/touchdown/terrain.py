@@ -7,6 +7,7 @@ import os
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -103,10 +104,12 @@ class Terrain:
                 raise TouchdownError(f"sigma_noise must be finite and >= 0, got {s}")
             object.__setattr__(self, "sigma_noise", s)
 
-    @property
+    @cached_property
     def truth(self) -> Array:
-        """The true terrain value Y = prior + refinement (§2)."""
-        return self.prior + self.refinement
+        """The true terrain value Y = prior + refinement (§2), computed once, read-only."""
+        y = self.prior + self.refinement
+        y.setflags(write=False)
+        return y
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -26,6 +26,12 @@ def main(argv: list[str] | None = None) -> int:
         message = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
         click.echo(f"touchdown: error: {message}".replace("\n", " "), err=True)
         return 2
+    except OSError as exc:  # a file that cannot be read or written, a full disk
+        click.echo(f"touchdown: error: {exc}".replace("\n", " "), err=True)
+        return 1
+    except MemoryError:
+        click.echo("touchdown: error: out of memory (is the grid or z0 very large?)", err=True)
+        return 1
     except click.Abort:
         click.echo("touchdown: interrupted", err=True)
         return 130

@@ -252,3 +252,10 @@ def test_resume_with_another_block_size_is_refused(tmp_path: Path) -> None:
     with pytest.raises(TouchdownError, match="different experiment"):
         run_experiment(parse_experiment(reblocked, "b"), tmp_path, executor="serial",
                        progress=False, resume=True)  # fmt: skip
+
+
+def test_problem_options_override_the_experiment() -> None:
+    paper = load_experiment("paper").with_params({"z0": 20, "k": 4.0})
+    assert paper.params.z0 == 20
+    assert all(s.k == (4.0,) for s in paper.studies)
+    assert paper.studies[0].sigma_noise == (0.5, 1.0, 2.0, 3.0, 5.0)

@@ -10,6 +10,7 @@ from typing import Any, TypeVar
 import click
 
 from touchdown.cli import cli
+from touchdown.cli.options import pop_problem, problem_options
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, load_experiment
 from touchdown.experiments.runner import (
@@ -46,7 +47,8 @@ _out = click.option(
 
 
 def _run_options(fn: F) -> F:
-    """The options shared by ``run`` and ``reproduce``."""
+    """The options shared by ``run`` and ``reproduce``, the problem options included."""
+    fn = problem_options(fn)
     for option in (_address, _resume, _workers, _executor, _grids, _out):
         fn = option(fn)
     return fn
@@ -60,9 +62,17 @@ def _run(
     workers: int | None,
     resume: bool,
     address: str | None,
+    **problem: Any,
 ) -> None:
-    """Load an experiment (preset or file), print its size and estimated time, and run it."""
+    """Load an experiment (preset or file), print its size and estimated time, and run it.
+
+    Problem options override the experiment's parameters; ``--k`` and ``--sigma-noise``
+    replace every study's regimes.
+    """
     experiment = load_experiment(source)
+    changes, _ = pop_problem(problem)
+    if changes:
+        experiment = experiment.with_params(changes)
     if grids:
         experiment = experiment.with_grids(grids)
     if address is not None and executor != "dask":

@@ -76,6 +76,18 @@ class Experiment:
     studies: tuple[Study, ...]
     description: str = ""
 
+    def with_params(self, changes: dict[str, Any]) -> Experiment:
+        """Problem options applied to every study: ``k`` and ``sigma_noise`` replace each
+        study's regime lists, every other field replaces the experiment's ``[params]``.
+        """
+        regime: dict[str, Any] = {
+            key: (float(changes[key]),) for key in ("k", "sigma_noise") if key in changes
+        }
+        rest = {key: value for key, value in changes.items() if key not in regime}
+        params = self.params.with_(**rest) if rest else self.params
+        studies = tuple(Study(**{**_as_dict(s), **regime}) for s in self.studies)
+        return Experiment(self.name, params, studies, self.description)
+
     def with_grids(self, grids: int) -> Experiment:
         """Every study cut (or grown) to ``grids`` grids per regime."""
         studies = tuple(

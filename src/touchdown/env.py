@@ -173,12 +173,12 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.actions.append(a)
         self.path.append(self.cell)
         self.altitude -= 1
-        lateral = sum(1 for b in self.actions if is_lateral(b))
+        lateral = self.lateral_moves
         info: dict[str, Any] = {"lateral_moves": lateral}
         terminated = self.altitude == 0
         if terminated:
             touchdown(self.belief, self.terrain, self.cell)
-            true_value = float(self.terrain.prior[self.cell] + self.terrain.refinement[self.cell])
+            true_value = float(self.terrain.truth[self.cell])
             reward += true_value
             info["landing_cell"] = self.cell
             info["true_value"] = true_value
@@ -186,6 +186,11 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         else:
             sense(self.belief, self.terrain, self.cell, self.altitude, params)
         return self._observation(), float(reward), terminated, False, info
+
+    @property
+    def lateral_moves(self) -> int:
+        """Lateral actions taken so far in this episode (saturated ones included, §1)."""
+        return sum(1 for a in self.actions if is_lateral(a))
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         """The current state as an RGB array ``[H, W, 3]`` (``render_mode="rgb_array"``).
@@ -207,7 +212,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
             path=self.path,
             altitude=self.altitude,
             title="touchdown/SiteSelection-v0",
-            lateral_moves=sum(1 for a in self.actions if is_lateral(a)),
+            lateral_moves=self.lateral_moves,
         )
 
     # -- helpers ----------------------------------------------------------------------------

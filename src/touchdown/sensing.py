@@ -71,4 +71,4 @@ def sense(belief: Belief, terrain: Terrain, cell: tuple[int, int], z: int, param
 def touchdown(belief: Belief, terrain: Terrain, cell: tuple[int, int]) -> None:
     """At touchdown the landed cell is fully known: σ = 0, μ = Y (§3)."""
     belief.sigma[cell] = 0.0
-    belief.mu[cell] = terrain.prior[cell] + terrain.refinement[cell]
+    belief.mu[cell] = terrain.truth[cell]

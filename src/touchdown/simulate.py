@@ -64,7 +64,7 @@ def landing_value(
     terrain: Terrain, cell: tuple[int, int], lateral_moves: int, c_move: float
 ) -> float:
     """V = Y(i_T, j_T) − c_move × (number of lateral actions) (§1)."""
-    return float(terrain.prior[cell] + terrain.refinement[cell]) - c_move * lateral_moves
+    return float(terrain.truth[cell]) - c_move * lateral_moves
 
 
 def run_episode(

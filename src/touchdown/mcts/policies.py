@@ -128,7 +128,7 @@ class MCTSPolicy:
                 raise TouchdownError(f"mcts-{variant} needs the true terrain")
             self._prior = np.ascontiguousarray(terrain.prior, dtype=np.float64).ravel()
             self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64).ravel()
-            self._truth = (terrain.prior + terrain.refinement).astype(np.float64).ravel()
+            self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
         if variant == "blackbox":
             self._setup_blackbox()
 

@@ -55,7 +55,7 @@ def reference_search(
     sensed = variant == "blackbox"
     if variant in ("oracle", "blackbox"):
         assert terrain is not None
-        value = terrain.prior + terrain.refinement
+        value = terrain.truth
     else:
         fn = get_score(variant)
         reach = reachable_mask(cell, z, shape)

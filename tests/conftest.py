@@ -13,6 +13,16 @@ import numpy as np
 import pytest
 
 SPEC_ACTIONS = ("up", "down", "left", "right", "none")
+#: The score names of SPEC §4's table.
+SPEC_SCORES = (
+    "mean",
+    "entropic-cell",
+    "entropic-max",
+    "entropic-mean",
+    "entropic-min",
+    "cvar",
+    "evar",
+)
 SPEC_DELTAS = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
 
 

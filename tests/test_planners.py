@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import SPEC_SCORES
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, exploration_gain, oracle_exact_target
 from touchdown.policies import PolicySpec, build_policy, policy_names
@@ -18,15 +19,7 @@ from touchdown.sensing import Belief, schedule, sense
 from touchdown.simulate import run_episode
 from touchdown.terrain import Terrain, make_terrain
 
-SCORE_NAMES = [
-    "mean",
-    "entropic-cell",
-    "entropic-max",
-    "entropic-mean",
-    "entropic-min",
-    "cvar",
-    "evar",
-]
+SCORE_NAMES = list(SPEC_SCORES)
 
 
 def random_belief(rng, shape, sigma_noise, ties=False):

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from numpy.polynomial.hermite_e import hermegauss
 from scipy.optimize import minimize_scalar
 
+from conftest import SPEC_SCORES
 from touchdown.grid import reachable_mask
 from touchdown.scores import SCORES, get_score
 
@@ -135,15 +136,7 @@ def test_entropic_cell_uses_each_cells_own_sigma():
 
 
 def test_registry_holds_every_spec_score():
-    spec_names = {
-        "mean",
-        "entropic-cell",
-        "entropic-max",
-        "entropic-mean",
-        "entropic-min",
-        "cvar",
-        "evar",
-    }
+    spec_names = set(SPEC_SCORES)
     assert spec_names <= set(SCORES)
     for name in spec_names:
         assert get_score(name) is SCORES[name]

@@ -21,9 +21,15 @@ from touchdown.params import Params
 Array = NDArray[np.float64]
 #: A generator draws one (rows, cols) float64 map from ``rng`` for the given parameters.
 Generator = Callable[[np.random.Generator, Params], Array]
+#: A whole-terrain generator draws one :class:`Terrain` from ``rng`` for the parameters, with
+#: generator options as keywords (SPEC §2: one function, registered by name).
+TerrainGenerator = Callable[..., "Terrain"]
 
 PRIOR_GENERATORS: dict[str, Generator] = {}
 REFINEMENT_GENERATORS: dict[str, Generator] = {}
+TERRAIN_GENERATORS: dict[str, TerrainGenerator] = {}
+#: Optional hazard layers of a terrain built from a DEM (``[rows, cols]``, NaN = no data).
+HAZARD_LAYERS = ("slope_deg", "roughness_m")
 
 
 def register_prior(name: str) -> Callable[[Generator], Generator]:
@@ -41,6 +47,31 @@ def register_refinement(name: str) -> Callable[[Generator], Generator]:
 
     def decorate(fn: Generator) -> Generator:
         REFINEMENT_GENERATORS[name] = fn
+        return fn
+
+    return decorate
+
+
+#: Built-in generators that live in their own package, imported on first use (the DEM
+#: machinery pulls in more than the default terrain needs).
+_LAZY_GENERATORS = {"lunar": "touchdown.dem.lunar"}
+
+
+def terrain_generators() -> dict[str, TerrainGenerator]:
+    """The whole-terrain generator registry, with the built-in ones loaded."""
+    import importlib
+
+    for name, module in _LAZY_GENERATORS.items():
+        if name not in TERRAIN_GENERATORS:
+            importlib.import_module(module)
+    return TERRAIN_GENERATORS
+
+
+def register_generator(name: str) -> Callable[[TerrainGenerator], TerrainGenerator]:
+    """Register a whole-terrain generator ``fn(rng, params, **options) -> Terrain`` (decorator)."""
+
+    def decorate(fn: TerrainGenerator) -> TerrainGenerator:
+        TERRAIN_GENERATORS[name] = fn
         return fn
 
     return decorate
@@ -71,13 +102,22 @@ class Terrain:
     """A fixed terrain: ``prior`` (μ_init) and ``refinement`` (Δ), both ``[rows, cols]``.
 
     ``start`` and ``sigma_noise`` are what a terrain file may carry (§2); ``None`` means the
-    problem parameters decide.
+    problem parameters decide. A terrain built from a DEM also carries its hazard layers
+    ``slope_deg`` (degrees) and ``roughness_m`` (metres), ``[rows, cols]`` with NaN where the
+    pad held no-data pixels, the DEM itself (``dem``, metres, ``[pixel rows, pixel cols]``,
+    NaN = no data) with its pixel size ``dem_pixel_m`` when it is small enough, and the name
+    of the ``generator`` that made it.
     """
 
     prior: Array
     refinement: Array
     start: tuple[int, int] | None = None
     sigma_noise: float | None = None
+    slope_deg: Array | None = None
+    roughness_m: Array | None = None
+    dem: NDArray[np.floating] | None = None
+    dem_pixel_m: float | None = None
+    generator: str | None = None
 
     def __post_init__(self) -> None:
         prior = _as_map(self.prior, "prior")
@@ -103,6 +143,31 @@ class Terrain:
             if not np.isfinite(s) or s < 0:
                 raise TouchdownError(f"sigma_noise must be finite and >= 0, got {s}")
             object.__setattr__(self, "sigma_noise", s)
+        self._check_dem_layers(prior.shape)
+
+    def _check_dem_layers(self, shape: tuple[int, ...]) -> None:
+        for name in HAZARD_LAYERS:
+            layer = getattr(self, name)
+            if layer is None:
+                continue
+            arr = _as_layer(layer, name)
+            if arr.shape != shape:
+                raise TouchdownError(f"{name} has shape {arr.shape} but prior has shape {shape}")
+            object.__setattr__(self, name, arr)
+        if (self.dem is None) != (self.dem_pixel_m is None):
+            raise TouchdownError("dem and dem_pixel_m come together")
+        if self.dem is not None and self.dem_pixel_m is not None:
+            dem = np.asarray(self.dem)
+            if dem.ndim != 2 or not np.issubdtype(dem.dtype, np.floating):
+                raise TouchdownError("dem must be a 2-D float array")
+            if np.isinf(dem).any():
+                raise TouchdownError("dem contains inf")
+            pixel = float(self.dem_pixel_m)
+            if not np.isfinite(pixel) or pixel <= 0:
+                raise TouchdownError(f"dem_pixel_m must be > 0, got {pixel}")
+            object.__setattr__(self, "dem_pixel_m", pixel)
+        if self.generator is not None:
+            object.__setattr__(self, "generator", str(self.generator))
 
     @cached_property
     def truth(self) -> Array:
@@ -143,6 +208,17 @@ def _as_map(values: object, name: str) -> Array:
     return out
 
 
+def _as_layer(values: object, name: str) -> Array:
+    arr = np.asarray(values)
+    if arr.ndim != 2 or not np.issubdtype(arr.dtype, np.floating):
+        raise TouchdownError(f"{name} must be a 2-D float array")
+    if np.isinf(arr).any():
+        raise TouchdownError(f"{name} contains inf")
+    out = np.array(arr, dtype=np.float64)
+    out.setflags(write=False)
+    return out
+
+
 def grid_rng(seed: int, grid: int) -> np.random.Generator:
     """The random stream of grid number ``grid`` of a sweep with base seed ``seed`` (§2)."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(grid,)))
@@ -154,8 +230,26 @@ def make_terrain(
     grid: int = 0,
     prior: str = "smooth",
     refinement: str = "gaussian",
+    generator: str | None = None,
+    **options: object,
 ) -> Terrain:
-    """Draw grid ``grid`` of base seed ``seed``: prior first, then refinement (§2)."""
+    """Draw grid ``grid`` of base seed ``seed`` (§2).
+
+    With ``generator`` (a name in :data:`TERRAIN_GENERATORS`, e.g. ``"smooth"`` or
+    ``"lunar"``) the whole terrain comes from that generator, given ``options``; otherwise the
+    prior generator draws first, then the refinement generator.
+    """
+    if generator is not None:
+        try:
+            whole = terrain_generators()[generator]
+        except KeyError:
+            known = ", ".join(sorted(TERRAIN_GENERATORS))
+            raise TouchdownError(
+                f"unknown terrain generator {generator!r} (known: {known})"
+            ) from None
+        return whole(grid_rng(seed, grid), params, **options)
+    if options:
+        raise TouchdownError(f"terrain option {sorted(options)[0]!r} needs a generator")
     try:
         prior_fn = PRIOR_GENERATORS[prior]
     except KeyError:
@@ -186,6 +280,15 @@ def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
         arrays["start"] = np.array(terrain.start, dtype=np.int64)
     if terrain.sigma_noise is not None:
         arrays["sigma_noise"] = np.array(terrain.sigma_noise, dtype=np.float64)
+    for name in HAZARD_LAYERS:
+        layer = getattr(terrain, name)
+        if layer is not None:
+            arrays[name] = layer
+    if terrain.dem is not None and terrain.dem_pixel_m is not None:
+        arrays["dem"] = terrain.dem
+        arrays["dem_pixel_m"] = np.array(terrain.dem_pixel_m, dtype=np.float64)
+    if terrain.generator is not None:
+        arrays["generator"] = np.array(terrain.generator)
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as handle:
@@ -222,12 +325,33 @@ def load_terrain(path: str | os.PathLike[str]) -> Terrain:
         if raw.size != 1 or not real:
             raise TouchdownError(f"terrain file {path}: 'sigma_noise' must be one number")
         sigma_noise = float(raw.reshape(()))
+    extra: dict[str, object] = {name: contents[name] for name in HAZARD_LAYERS if name in contents}
+    if "dem" in contents or "dem_pixel_m" in contents:
+        raw = np.asarray(contents.get("dem_pixel_m", np.array([])))
+        if raw.size != 1 or not np.issubdtype(raw.dtype, np.floating):
+            raise TouchdownError(f"terrain file {path}: 'dem' needs 'dem_pixel_m' (one number)")
+        extra["dem"] = contents.get("dem")
+        extra["dem_pixel_m"] = float(raw.reshape(()))
+    if "generator" in contents:
+        raw = np.asarray(contents["generator"])
+        if raw.shape != () or raw.dtype.kind != "U":
+            raise TouchdownError(f"terrain file {path}: 'generator' must be one string")
+        extra["generator"] = str(raw)
     try:
         return Terrain(
             prior=contents["prior"],
             refinement=contents["refinement"],
             start=start,
             sigma_noise=sigma_noise,
+            **extra,  # type: ignore[arg-type]
         )
     except TouchdownError as exc:
         raise TouchdownError(f"terrain file {path}: {exc}") from None
+
+
+@register_generator("smooth")
+def smooth_terrain(rng: np.random.Generator, params: Params) -> Terrain:
+    """The default terrain of §2: the ``smooth`` prior, then the ``gaussian`` refinement."""
+    prior_map = smooth_prior(rng, params)
+    refinement_map = gaussian_refinement(rng, params)
+    return Terrain(prior=prior_map, refinement=refinement_map, generator="smooth")

@@ -1,0 +1,137 @@
+"""A DEM becomes a terrain (SPEC §2): truth from the DEM, prior from its orbital view.
+
+Y = value(assess(DEM)) at the lander's resolution; prior = value(assess(orbital view)),
+where the orbital view is the DEM block-averaged to the orbital ground sample distance and
+interpolated (bilinearly) back to the DEM's pixels, so rocks and craters smaller than a few
+orbital pixels are missing from it; refinement = Y − prior. The terrain's ``sigma_noise`` is
+the standard deviation of the refinement over the grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from touchdown.dem.hazard import Hazard, assess
+from touchdown.dem.value import landing_value
+from touchdown.errors import TouchdownError
+from touchdown.terrain import Terrain
+
+Array = NDArray[np.float64]
+#: A terrain keeps its DEM (as float32) when it has at most this many pixels.
+DEM_KEEP_PIXELS = 4_000_000
+
+
+@dataclass(frozen=True)
+class HazardSettings:
+    """How a DEM is assessed and valued.
+
+    Attributes:
+        cell_m: Grid cell size (metres).
+        pad_m: Lander pad diameter (metres); ``None`` means the cell size.
+        orbital_gsd_m: Ground sample distance of the orbital map the prior comes from
+            (metres).
+        slope_max_deg: Slope at which a pad becomes hazardous (degrees).
+        roughness_max_m: Roughness at which a pad becomes hazardous (metres).
+        value: Name of the hazard → value mapping (:mod:`touchdown.dem.value`).
+
+    """
+
+    cell_m: float = 4.0
+    pad_m: float | None = None
+    orbital_gsd_m: float = 1.0
+    slope_max_deg: float = 10.0
+    roughness_max_m: float = 0.3
+    value: str = "linear"
+
+    def __post_init__(self) -> None:
+        for name in ("cell_m", "orbital_gsd_m", "slope_max_deg", "roughness_max_m"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise TouchdownError(f"{name} must be > 0, got {value}")
+        if self.pad_m is not None and (not np.isfinite(self.pad_m) or self.pad_m <= 0):
+            raise TouchdownError(f"pad_m must be > 0, got {self.pad_m}")
+
+
+def orbital_view(dem: Array, pixel: float, gsd: float) -> Array:
+    """The DEM as an orbital camera of ground sample distance ``gsd`` sees it, on the DEM's
+    own pixels: area means over ``gsd``-sized blocks, bilinearly interpolated back. A block
+    with any no-data pixel is no-data. ``gsd <= pixel`` returns the DEM unchanged.
+    """
+    if gsd <= pixel * (1 + 1e-9):
+        return np.array(dem, dtype=np.float64)
+    factor = gsd / pixel
+    out_shape = []
+    bins = []
+    for n in dem.shape:
+        b = np.floor((np.arange(n) + 0.5) / factor).astype(np.int64)
+        bins.append(b)
+        out_shape.append(int(b[-1]) + 1)
+    flat = (bins[0][:, None] * out_shape[1] + bins[1][None, :]).ravel()
+    size = out_shape[0] * out_shape[1]
+    values = np.asarray(dem, dtype=np.float64).ravel()
+    missing = np.isnan(values)
+    sums = np.bincount(flat, weights=np.where(missing, 0.0, values), minlength=size)
+    counts = np.bincount(flat, minlength=size)
+    holes = np.bincount(flat, weights=missing.astype(np.float64), minlength=size)
+    coarse = (sums / counts).reshape(out_shape)
+    coarse[(holes > 0).reshape(out_shape)] = np.nan
+    # Fine pixel centres in coarse-pixel index coordinates (a coarse pixel's centre is at
+    # (b + ½)·factor in fine-pixel units).
+    coords = [(np.arange(n) + 0.5) / factor - 0.5 for n in dem.shape]
+    cy, cx = np.meshgrid(coords[0], coords[1], indexing="ij")
+    return ndimage.map_coordinates(coarse, [cy, cx], order=1, mode="nearest")
+
+
+def terrain_from_dem(
+    dem: Array,
+    pixel: float,
+    settings: HazardSettings,
+    generator: str,
+    keep_dem: bool | None = None,
+) -> tuple[Terrain, Hazard]:
+    """Assess ``dem`` and its orbital view and build the terrain (module docstring).
+
+    Args:
+        dem: ``[pixel rows, pixel cols]`` heights (metres), NaN where no data.
+        pixel: Pixel size (metres).
+        settings: Cell size, pad, orbital GSD and value mapping.
+        generator: The terrain's generator name (``"lunar"``, ``"dem"``).
+        keep_dem: Keep the DEM in the terrain; ``None`` means when it has at most
+            :data:`DEM_KEEP_PIXELS` pixels.
+
+    Returns:
+        The terrain and the full-resolution hazard map (with its no-data mask).
+
+    """
+    dem = np.asarray(dem, dtype=np.float64)
+    if np.all(np.isnan(dem)):
+        raise TouchdownError("the DEM holds no data (every pixel is no-data)")
+    hazard = assess(dem, pixel, settings.cell_m, settings.pad_m)
+    orbital = assess(
+        orbital_view(dem, pixel, settings.orbital_gsd_m), pixel, settings.cell_m, settings.pad_m
+    )
+    values = (settings.slope_max_deg, settings.roughness_max_m, settings.value)
+    truth = landing_value(hazard.slope_deg, hazard.roughness_m, *values)
+    prior = landing_value(orbital.slope_deg, orbital.roughness_m, *values)
+    refinement = truth - prior
+    if keep_dem is None:
+        keep_dem = dem.size <= DEM_KEEP_PIXELS
+    rows, cols = truth.shape
+    used = dem[
+        : int(round(rows * settings.cell_m / pixel)), : int(round(cols * settings.cell_m / pixel))
+    ]
+    terrain = Terrain(
+        prior=prior,
+        refinement=refinement,
+        sigma_noise=float(np.std(refinement)),
+        slope_deg=hazard.slope_deg,
+        roughness_m=hazard.roughness_m,
+        dem=used.astype(np.float32) if keep_dem else None,
+        dem_pixel_m=float(pixel) if keep_dem else None,
+        generator=generator,
+    )
+    return terrain, hazard

@@ -1,0 +1,175 @@
+"""The ``lunar`` terrain generator: a synthetic DEM with craters and rocks, assessed (SPEC §2).
+
+Grid g of base seed s draws from SPEC §2's stream ``grid_rng(s, g)``, in this order: the
+fractal base surface, the crater population, the rock population. The DEM covers the grid
+(``rows × cols`` cells of ``cell_m`` metres at ``pixel_m`` metres per pixel: 600 × 600
+pixels by default) and becomes the terrain by :func:`touchdown.dem.build.terrain_from_dem`:
+Y from the DEM, prior from its orbital view, refinement = Y − prior, σ_noise = std of the
+refinement.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from touchdown.dem.build import HazardSettings, terrain_from_dem
+from touchdown.dem.craters import add_craters
+from touchdown.dem.rocks import add_rocks
+from touchdown.dem.surface import fractal_surface
+from touchdown.errors import TouchdownError
+from touchdown.params import Params
+from touchdown.terrain import Terrain, register_generator
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LunarParams:
+    """Every parameter of the synthetic lunar DEM and its assessment.
+
+    Attributes:
+        pixel_m: DEM pixel size (metres).
+        cell_m: Grid cell size (metres).
+        pad_m: Lander pad diameter (metres); ``None`` means ``cell_m``.
+        orbital_gsd_m: Ground sample distance of the orbital map behind the prior (metres).
+        rms_height_m: RMS height of the fractal base surface (metres).
+        hurst: Hurst exponent of the base surface (power spectrum ∝ f^−(2H+2)), in (0, 1].
+        crater_coefficient: Craters of diameter ≥ 1 m per square metre (a of N(D) = a·D^−b);
+            the default 10^−1.6 is about a third of the lunar equilibrium density 10^−1.1.
+        crater_exponent: Slope b of the cumulative crater size-frequency distribution.
+        crater_d_min_m: Smallest crater diameter drawn (metres).
+        crater_d_max_m: Largest crater diameter drawn (metres).
+        crater_depth_ratio: Rim-to-floor depth of a fresh simple crater over its diameter.
+        crater_rim_ratio: Rim height over the surroundings, over the diameter.
+        rock_abundance: Golombek–Rapp total rock abundance k (fraction of area covered).
+        rock_d_min_m: Smallest rock diameter drawn (metres).
+        rock_d_max_m: Largest rock diameter drawn (metres).
+        rock_height_ratio: Rock height over its diameter.
+        slope_max_deg: Slope at which a pad becomes hazardous (degrees).
+        roughness_max_m: Roughness at which a pad becomes hazardous (metres).
+        value: Hazard → value mapping (:mod:`touchdown.dem.value`).
+
+    """
+
+    pixel_m: float = 0.2
+    cell_m: float = 4.0
+    pad_m: float | None = None
+    orbital_gsd_m: float = 1.0
+    rms_height_m: float = 0.8
+    hurst: float = 0.9
+    crater_coefficient: float = 10**-1.6
+    crater_exponent: float = 2.0
+    crater_d_min_m: float = 2.0
+    crater_d_max_m: float = 40.0
+    crater_depth_ratio: float = 0.2
+    crater_rim_ratio: float = 0.04
+    rock_abundance: float = 0.03
+    rock_d_min_m: float = 0.2
+    rock_d_max_m: float = 2.0
+    rock_height_ratio: float = 0.5
+    slope_max_deg: float = 10.0
+    roughness_max_m: float = 0.3
+    value: str = "linear"
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "value" or (f.name == "pad_m" and value is None):
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise TouchdownError(f"lunar terrain: {f.name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value < 0:
+                raise TouchdownError(
+                    f"lunar terrain: {f.name} must be finite and >= 0, got {value}"
+                )
+        for name in (
+            "pixel_m",
+            "cell_m",
+            "orbital_gsd_m",
+            "crater_d_min_m",
+            "rock_d_min_m",
+            "crater_exponent",
+            "slope_max_deg",
+            "roughness_max_m",
+        ):
+            if getattr(self, name) <= 0:
+                raise TouchdownError(f"lunar terrain: {name} must be > 0")
+        if not 0 < self.hurst <= 1:
+            raise TouchdownError(f"lunar terrain: hurst must be in (0, 1], got {self.hurst}")
+        if self.crater_d_max_m <= self.crater_d_min_m:
+            raise TouchdownError("lunar terrain: crater_d_max_m must exceed crater_d_min_m")
+        if self.rock_d_max_m <= self.rock_d_min_m:
+            raise TouchdownError("lunar terrain: rock_d_max_m must exceed rock_d_min_m")
+        if self.rock_abundance >= 1:
+            raise TouchdownError("lunar terrain: rock_abundance must be < 1")
+
+    @classmethod
+    def from_options(cls, options: dict[str, Any], where: str = "lunar terrain") -> LunarParams:
+        """Build from a mapping of field names; an unknown name is one error line."""
+        known = {f.name for f in fields(cls)}
+        for key in options:
+            if key not in known:
+                raise TouchdownError(
+                    f"{where}: unknown parameter {key!r} (known: {', '.join(sorted(known))})"
+                )
+        return cls(**options)
+
+    @property
+    def hazard(self) -> HazardSettings:
+        """The assessment settings (cell, pad, orbital GSD, value mapping)."""
+        return HazardSettings(
+            cell_m=self.cell_m,
+            pad_m=self.pad_m,
+            orbital_gsd_m=self.orbital_gsd_m,
+            slope_max_deg=self.slope_max_deg,
+            roughness_max_m=self.roughness_max_m,
+            value=self.value,
+        )
+
+    def dem_shape(self, params: Params) -> tuple[int, int]:
+        """DEM pixels covering the ``params.rows × params.cols`` grid."""
+        per_cell = self.cell_m / self.pixel_m
+        return (int(round(params.rows * per_cell)), int(round(params.cols * per_cell)))
+
+
+def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> Array:
+    """The synthetic DEM (metres) of one grid: fractal base, then craters, then rocks."""
+    shape = lunar.dem_shape(params)
+    dem = fractal_surface(rng, shape, lunar.rms_height_m, lunar.hurst)
+    add_craters(
+        dem,
+        rng,
+        lunar.pixel_m,
+        lunar.crater_coefficient,
+        lunar.crater_exponent,
+        lunar.crater_d_min_m,
+        lunar.crater_d_max_m,
+        lunar.crater_depth_ratio,
+        lunar.crater_rim_ratio,
+    )
+    add_rocks(
+        dem,
+        rng,
+        lunar.pixel_m,
+        lunar.rock_abundance,
+        lunar.rock_d_min_m,
+        lunar.rock_d_max_m,
+        lunar.rock_height_ratio,
+    )
+    return dem
+
+
+@register_generator("lunar")
+def lunar_terrain(rng: np.random.Generator, params: Params, **options: Any) -> Terrain:
+    """A ``lunar`` terrain of the parameters' grid size; ``options`` are
+    :class:`LunarParams` fields.
+    """
+    lunar = LunarParams.from_options(options)
+    dem = lunar_dem(rng, params, lunar)
+    terrain, _ = terrain_from_dem(dem, lunar.pixel_m, lunar.hazard, generator="lunar")
+    return terrain

@@ -1,0 +1,70 @@
+"""Stamping many round features (craters, rocks) into a DEM without a Python loop per feature.
+
+Features are grouped by the size of the square window they reach; each group is one
+broadcast expression ``[features, window, window]`` scattered into the layer with
+``np.add.at`` (craters, which superpose) or ``np.maximum.at`` (rocks, which stand on the
+surface and hide each other).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+#: Height (metres) of a feature at normalised radius s = r / R, for features of diameter D.
+Profile = Callable[[Array, Array], Array]
+
+
+def stamp(
+    layer: Array,
+    centres: Array,
+    diameters: Array,
+    pixel: float,
+    profile: Profile,
+    reach: float,
+    combine: str = "add",
+) -> None:
+    """Add (or max) round features into ``layer`` in place.
+
+    Args:
+        layer: ``[rows, cols]`` heights (metres); pixel (r, c) has its centre at
+            ((r + 0.5)·pixel, (c + 0.5)·pixel) metres.
+        centres: ``[n, 2]`` feature centres (y, x) in metres.
+        diameters: ``[n]`` feature diameters D (metres).
+        pixel: Pixel size (metres).
+        profile: ``profile(s, D)`` height at normalised radius s = r / (D/2), zero for
+            s ≥ ``reach``.
+        reach: The feature is zero beyond ``reach`` radii.
+        combine: ``"add"`` or ``"max"``.
+
+    """
+    if len(diameters) == 0:
+        return
+    rows, cols = layer.shape
+    half = np.ceil(reach * diameters / 2.0 / pixel).astype(np.int64) + 1
+    # Window half-widths rounded up to powers of two: few groups, little waste.
+    bucket = 2 ** np.ceil(np.log2(np.maximum(half, 1))).astype(np.int64)
+    for h in np.unique(bucket):
+        pick = bucket == h
+        c = centres[pick] / pixel - 0.5  # centre in pixel-index coordinates
+        d = diameters[pick]
+        offsets = np.arange(-h, h + 1)
+        base = np.rint(c).astype(np.int64)
+        iy = base[:, 0, None, None] + offsets[None, :, None]
+        ix = base[:, 1, None, None] + offsets[None, None, :]
+        ry = iy - c[:, 0, None, None]
+        rx = ix - c[:, 1, None, None]
+        radius_px = (d / 2.0 / pixel)[:, None, None]
+        s = np.hypot(ry, rx) / radius_px
+        inside = (s < reach) & (iy >= 0) & (iy < rows) & (ix >= 0) & (ix < cols)
+        heights = profile(s, np.broadcast_to(d[:, None, None], s.shape))
+        flat = (iy * cols + ix)[inside]
+        values = heights[inside]
+        target = layer.reshape(-1)
+        if combine == "add":
+            np.add.at(target, flat, values)
+        else:
+            np.maximum.at(target, flat, values)

@@ -340,9 +340,16 @@ def summary_figure(
     targets = _targets(record)
     altitudes = key_altitudes(params)
     ncols = len(altitudes) + 1
-    fig = Figure(figsize=(3.3 * ncols + 1.5, 7.6), dpi=100, layout="constrained")
+    # A terrain built from a DEM gets a third row: hillshade under the path, hazard layers.
+    physical = terrain.dem is not None or terrain.slope_deg is not None
+    nrows = 3 if physical else 2
+    fig = Figure(figsize=(3.3 * ncols + 1.5, 3.8 * nrows), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(2, ncols, squeeze=False)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    if physical:
+        from touchdown.dem.pictures import draw_hazard_row
+
+        draw_hazard_row(list(axes[2, :]), terrain, record.path)
     limits = _value_limits(terrain)
     sigma_max = max(params.sigma_noise, 1e-9)
     im_mu = im_sigma = None

@@ -10,6 +10,7 @@ import click
 import pandas as pd
 
 from touchdown.cli import cli
+from touchdown.cli.dem import dem_command, dem_options, pop_dem
 from touchdown.cli.options import (
     load_problem,
     policy_options,
@@ -37,7 +38,12 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
 @cli.command()
-@click.option("--seed", type=click.IntRange(min=0), required=True, help="Base seed S of the sweep.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Base seed S of the sweep (required unless --dem).",
+)
 @click.option(
     "--grid",
     type=click.IntRange(min=0),
@@ -60,10 +66,19 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
     show_default=True,
     help="Refinement generator.",
 )
+@dem_options
 @problem_options
-def terrain(seed: int, grid: int, out: str, prior: str, refinement: str, **kwargs: Any) -> None:
-    """Draw one terrain (SPEC §2) and write it as a terrain file."""
+def terrain(
+    seed: int | None, grid: int, out: str, prior: str, refinement: str, **kwargs: Any
+) -> None:
+    """Draw one terrain (SPEC §2), or build one from a DEM, and write it as a terrain file."""
+    dem_args = pop_dem(kwargs)
     changes, explicit = pop_problem(kwargs)
+    if dem_args.active:
+        dem_command(dem_args, seed, grid, out, changes, explicit)
+        return
+    if seed is None:
+        raise TouchdownError("--seed is required (unless --dem gives the terrain)")
     params = Params(**changes)
     drawn = make_terrain(params, seed, grid, prior=prior, refinement=refinement)
     save_terrain(

@@ -3,7 +3,8 @@
 A mapping turns slope (degrees) and roughness (metres) arrays into landing values Y; it is a
 pure vectorised function registered by name. The default ``linear`` mapping is
 Y = clip(10 − 20·max(slope / slope_max, roughness / roughness_max), −10, 10): a flat smooth
-pad scores 10, a pad at half of either limit 0, and one at the limit or beyond −10. Cells without an assessment (no-data under the pad, NaN) are hazardous: Y = −10.
+pad scores 10, a pad at half of either limit 0, and one at the limit or beyond −10. Cells
+without an assessment (no-data under the pad, NaN) are hazardous: Y = −10.
 """
 
 from __future__ import annotations

@@ -1,0 +1,96 @@
+"""GeoTIFF DEMs in and out (rasterio): heights in metres, pixel size from the geotransform.
+
+A DEM file is read as band 1; pixels equal to the band's no-data value, or NaN, are
+no-data (NaN in the array). The pixel size is the geotransform's; a file without one
+(rasterio reports the identity transform) needs ``pixel_size`` from the caller. Pixels must
+be square and the raster unrotated. Every defect is one :class:`TouchdownError` line.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from touchdown.errors import TouchdownError
+from touchdown.files import atomic_write
+
+Array = NDArray[np.float64]
+
+
+def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> tuple[Array, float]:
+    """The DEM of ``path`` (metres, NaN = no data) and its pixel size (metres)."""
+    import rasterio
+    from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
+
+    path = Path(path)
+    if not path.is_file():
+        raise TouchdownError(f"DEM file {path} does not exist")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            with rasterio.open(path) as src:
+                transform = src.transform
+                nodata = src.nodata
+                georeferenced = not transform.is_identity
+                band = src.read(1, masked=False).astype(np.float64)
+    except RasterioIOError:
+        raise TouchdownError(f"DEM file {path} is not a raster rasterio can read") from None
+    if georeferenced:
+        if pixel_size is not None:
+            raise TouchdownError(
+                f"DEM file {path} has a geotransform (pixel {abs(transform.a):g} m); "
+                "--pixel-size is only for a file without one"
+            )
+        if transform.b != 0 or transform.d != 0:
+            raise TouchdownError(f"DEM file {path} is rotated (geotransform has shear terms)")
+        width, height = abs(transform.a), abs(transform.e)
+        if not np.isclose(width, height, rtol=1e-6, atol=0.0):
+            raise TouchdownError(
+                f"DEM file {path} has non-square pixels ({width:g} m x {height:g} m)"
+            )
+        pixel = float(width)
+    else:
+        if pixel_size is None:
+            raise TouchdownError(
+                f"DEM file {path} has no pixel size (no geotransform); give --pixel-size"
+            )
+        pixel = float(pixel_size)
+    if not np.isfinite(pixel) or pixel <= 0:
+        raise TouchdownError(f"DEM file {path}: pixel size must be > 0, got {pixel:g}")
+    if nodata is not None and not np.isnan(nodata):
+        band[band == nodata] = np.nan
+    band[~np.isfinite(band)] = np.nan
+    if np.all(np.isnan(band)):
+        raise TouchdownError(f"DEM file {path} holds no data (every pixel is no-data)")
+    return band, pixel
+
+
+def write_dem(path: str | os.PathLike[str], dem: Array, pixel: float) -> None:
+    """Write ``dem`` (metres, NaN = no data) as a float32 GeoTIFF with square pixels of
+    ``pixel`` metres (origin at (0, rows·pixel), north up), atomically.
+    """
+    import rasterio
+    from rasterio.transform import from_origin
+
+    dem = np.asarray(dem, dtype=np.float32)
+    transform = from_origin(0.0, dem.shape[0] * pixel, pixel, pixel)
+
+    def write(tmp: Path) -> None:
+        with rasterio.open(
+            tmp,
+            "w",
+            driver="GTiff",
+            height=dem.shape[0],
+            width=dem.shape[1],
+            count=1,
+            dtype="float32",
+            transform=transform,
+            nodata=np.nan,
+        ) as dst:
+            dst.write(dem, 1)
+
+    atomic_write(Path(path), write)

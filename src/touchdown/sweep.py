@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -29,28 +29,42 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "landing_j",
     "step_ms_mean",
     "step_ms_median",
+    "terrain",
 )
 
 
 def episode_rows(
-    params: Params, specs: Sequence[PolicySpec], seed: int, grids: Iterable[int]
+    params: Params,
+    specs: Sequence[PolicySpec],
+    seed: int,
+    grids: Iterable[int],
+    terrain: str = "smooth",
+    terrain_options: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
     Grid g is drawn as SPEC §2 says, so it is the same for every policy, run, worker count
     and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps.
+    ``terrain`` names the whole-terrain generator (``smooth`` is SPEC §2's default, drawn
+    exactly as before); a generator whose terrains carry their own ``sigma_noise`` (``lunar``:
+    the refinement's std) sets σ_noise per grid, and the row records the value used.
     """
     rows: list[dict[str, Any]] = []
     for grid in grids:
-        terrain = make_terrain(params, seed, grid)
-        _, oracle_value = oracle_exact_target(terrain, params)
+        if terrain == "smooth" and not terrain_options:
+            land = make_terrain(params, seed, grid)
+            run_params = params
+        else:
+            land = make_terrain(params, seed, grid, generator=terrain, **(terrain_options or {}))
+            run_params = land.params_for(params)
+        _, oracle_value = oracle_exact_target(land, run_params)
         for spec in specs:
-            record = run_episode(spec, terrain, params)
+            record = run_episode(spec, land, run_params)
             ms_mean, ms_median = step_ms(record)
             rows.append(
                 {
                     "k": float(params.k),
-                    "sigma_noise": float(params.sigma_noise),
+                    "sigma_noise": float(run_params.sigma_noise),
                     "grid": int(grid),
                     "policy": spec.key,
                     "label": spec.label,
@@ -61,6 +75,7 @@ def episode_rows(
                     "landing_j": record.landing_cell[1],
                     "step_ms_mean": ms_mean,
                     "step_ms_median": ms_median,
+                    "terrain": terrain,
                 }
             )
     return rows

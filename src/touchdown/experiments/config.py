@@ -30,7 +30,18 @@ from touchdown.params import Params
 from touchdown.policies import PolicySpec
 
 PRESETS = ("quick", "paper")
-_STUDY_KEYS = {"name", "seed", "grids", "k", "sigma_noise", "policies", "block", "role"}
+_STUDY_KEYS = {
+    "name",
+    "seed",
+    "grids",
+    "k",
+    "sigma_noise",
+    "policies",
+    "block",
+    "role",
+    "terrain",
+    "terrain_params",
+}
 _TOP_KEYS = {"name", "description", "params", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
 ROLES = ("eval", "tuning")
@@ -49,6 +60,9 @@ class Study:
         policies: Policy specs (text form of :class:`touchdown.PolicySpec`).
         block: Grids per task (and per shard).
         role: ``eval`` or ``tuning``.
+        terrain: Whole-terrain generator of its grids (``smooth``: SPEC §2's default;
+            ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement).
+        terrain_params: The generator's parameters, as sorted (name, value) pairs.
 
     """
 
@@ -60,6 +74,8 @@ class Study:
     policies: tuple[PolicySpec, ...]
     block: int = 50
     role: str = "eval"
+    terrain: str = "smooth"
+    terrain_params: tuple[tuple[str, Any], ...] = ()
 
     @property
     def regimes(self) -> list[tuple[float, float]]:
@@ -121,6 +137,35 @@ def _int(value: Any, where: str, key: str, minimum: int) -> int:
     return value
 
 
+def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    """A study's ``terrain`` and ``[study.terrain_params]``, checked in one line each."""
+    from touchdown.terrain import terrain_generators
+
+    name = raw.get("terrain", "smooth")
+    known = terrain_generators()
+    if not isinstance(name, str) or name not in known:
+        raise TouchdownError(
+            f"{where}: unknown terrain {name!r} (known: {', '.join(sorted(known))})"
+        )
+    options = raw.get("terrain_params", {})
+    if not isinstance(options, dict):
+        raise TouchdownError(f"{where}: terrain_params must be a table")
+    if name == "smooth":
+        if options:
+            raise TouchdownError(f"{where}: terrain 'smooth' takes no terrain_params")
+        return name, ()
+    if "sigma_noise" in raw:
+        raise TouchdownError(
+            f"{where}: terrain {name!r} sets sigma_noise from each terrain's refinement; "
+            "drop sigma_noise from the study"
+        )
+    if name == "lunar":
+        from touchdown.dem.lunar import LunarParams
+
+        LunarParams.from_options(options, where=f"{where}: terrain_params")
+    return name, tuple(sorted(options.items()))
+
+
 def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
     """Validate a parsed TOML document into an :class:`Experiment`."""
     unknown = set(data) - _TOP_KEYS
@@ -178,6 +223,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         if role not in ROLES:
             raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
         grids = _int(raw.get("grids", 200), where, "grids", 1)
+        terrain, terrain_params = _terrain(raw, where)
         studies.append(
             Study(
                 name=name,
@@ -188,6 +234,8 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 policies=policies,
                 block=min(_int(raw.get("block", 50), where, "block", 1), grids),
                 role=role,
+                terrain=terrain,
+                terrain_params=terrain_params,
             )
         )
     return Experiment(

@@ -43,6 +43,8 @@ class Task:
     first: int
     last: int
     policies: tuple[PolicySpec, ...]
+    terrain: str = "smooth"
+    terrain_params: tuple[tuple[str, Any], ...] = ()
 
     @property
     def shard_name(self) -> str:
@@ -67,14 +69,31 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
             for first in range(0, study.grids, study.block):
                 last = min(first + study.block, study.grids)
                 tasks.append(
-                    Task(study.name, study.role, params, study.seed, first, last, study.policies)
+                    Task(
+                        study.name,
+                        study.role,
+                        params,
+                        study.seed,
+                        first,
+                        last,
+                        study.policies,
+                        study.terrain,
+                        study.terrain_params,
+                    )
                 )
     return tasks
 
 
 def run_task(task: Task) -> pd.DataFrame:
     """Run one task: its rows as a DataFrame with the study columns in front."""
-    rows = episode_rows(task.params, task.policies, task.seed, range(task.first, task.last))
+    rows = episode_rows(
+        task.params,
+        task.policies,
+        task.seed,
+        range(task.first, task.last),
+        terrain=task.terrain,
+        terrain_options=dict(task.terrain_params),
+    )
     frame = pd.DataFrame(rows, columns=list(EPISODE_COLUMNS))
     frame.insert(0, "study", task.study)
     frame.insert(1, "role", task.role)
@@ -283,6 +302,12 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
                 "k": list(s.k),
                 "sigma_noise": list(s.sigma_noise),
                 "policies": [p.key for p in s.policies],
+                # Only non-default terrains are recorded, so older outputs still resume.
+                **(
+                    {"terrain": s.terrain, "terrain_params": dict(s.terrain_params)}
+                    if s.terrain != "smooth" or s.terrain_params
+                    else {}
+                ),
             }
             for s in experiment.studies
         ],

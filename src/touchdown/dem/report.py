@@ -1,0 +1,330 @@
+"""Report product (h): the paper's question on physical (``lunar``) terrain (SPEC §8).
+
+A product is a function from stored episode rows to tables, a figure and claims. This one
+reads the rows of the studies whose ``terrain`` is not ``smooth``: per (k, sensor, policy)
+the §7 metrics; a figure of mean, P1 and CE per policy; how far the refinement of those
+terrains is from SPEC §2's white Gaussian noise (histogram of the standardised refinement
+against N(0, 1), skewness, excess kurtosis, Kolmogorov–Smirnov distance, and the spatial
+autocorrelation at lags 1…5 cells, where white noise has 0), from terrains regenerated from
+the rows' seeds (cheap: no episode is re-run); and the paper's claims re-tested there.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from touchdown.files import atomic_write  # noqa: E402
+from touchdown.metrics import summarize  # noqa: E402
+from touchdown.params import Params  # noqa: E402
+from touchdown.policies import PolicySpec  # noqa: E402
+from touchdown.terrain import make_terrain  # noqa: E402
+
+#: Lags (cells) of the refinement's autocorrelation.
+LAGS = (1, 2, 3, 4, 5)
+#: At most this many grids per seed are regenerated for the refinement statistics.
+MAX_TERRAINS = 100
+_RISK_AVERSE = ("entropic-cell", "entropic-max", "entropic-mean", "entropic-min", "cvar", "evar")
+
+
+def autocorrelation(field: np.ndarray, lags: tuple[int, ...] = LAGS) -> np.ndarray:
+    """Sample autocorrelation of a 2-D field at each lag, averaged over the row and column
+    directions (Pearson correlation of the field with itself shifted by the lag).
+    """
+    out = []
+    for lag in lags:
+        a = np.concatenate([field[:-lag, :].ravel(), field[:, :-lag].ravel()])
+        b = np.concatenate([field[lag:, :].ravel(), field[:, lag:].ravel()])
+        out.append(float(np.corrcoef(a, b)[0, 1]))
+    return np.array(out)
+
+
+def refinement_statistics(
+    episodes: pd.DataFrame, params: Params, terrain_params: Mapping[str, Any] | None = None
+) -> tuple[pd.DataFrame, np.ndarray]:
+    """Regenerate the rows' physical terrains and measure their refinement.
+
+    Returns:
+        One row per terrain (seed, grid, std, skewness, excess kurtosis, KS distance to the
+        normal of the same std, autocorrelation at each lag), and every standardised
+        refinement value pooled (for the histogram).
+
+    """
+    records = []
+    pooled = []
+    keys = episodes[["terrain", "seed", "grid"]].drop_duplicates().sort_values(["seed", "grid"])
+    for (name, seed), group in keys.groupby(["terrain", "seed"], sort=True):
+        for grid in group["grid"].to_numpy()[:MAX_TERRAINS]:
+            land = make_terrain(
+                params, int(seed), int(grid), generator=str(name), **dict(terrain_params or {})
+            )
+            r = land.refinement
+            std = float(r.std())
+            z = (r - r.mean()) / std if std > 0 else np.zeros_like(r)
+            pooled.append(z.ravel())
+            row: dict[str, Any] = {
+                "terrain": name,
+                "seed": int(seed),
+                "grid": int(grid),
+                "std": std,
+                "skewness": float(stats.skew(z.ravel())),
+                "excess_kurtosis": float(stats.kurtosis(z.ravel())),
+                "ks_distance": float(stats.kstest(z.ravel(), "norm").statistic),
+            }
+            for lag, value in zip(LAGS, autocorrelation(r), strict=True):
+                row[f"acf_{lag}"] = value
+            records.append(row)
+    return pd.DataFrame(records), np.concatenate(pooled) if pooled else np.zeros(0)
+
+
+def physical_table(episodes: pd.DataFrame, beta: float) -> pd.DataFrame:
+    """Per (k, sensor, policy): grids, mean σ_noise used, and the §7 mean, P1, CE."""
+    by = ["k", "sensor", "policy"] if "sensor" in episodes else ["k", "policy"]
+    out = []
+    for keys, group in episodes.groupby(by, sort=False):
+        row = dict(zip(by, keys if isinstance(keys, tuple) else (keys,), strict=True))
+        s = summarize(group["landing_value"].to_numpy(), beta)
+        row.update(
+            label=PolicySpec.parse(str(row["policy"])).label,
+            grids=int(group["grid"].nunique()),
+            sigma_noise=float(group["sigma_noise"].mean()),
+            mean=s.mean,
+            P1=s.p1,
+            CE=s.ce,
+            CE_lo=s.ce_lo,
+            CE_hi=s.ce_hi,
+        )
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _save_table(frame: pd.DataFrame, out_dir: Path, name: str) -> str:
+    tables = out_dir / "tables"
+    tables.mkdir(parents=True, exist_ok=True)
+    markdown = frame.to_markdown(index=False, floatfmt=".3f")
+    atomic_write(tables / f"{name}.md", lambda p: p.write_text(markdown + "\n"))
+    atomic_write(tables / f"{name}.csv", lambda p: frame.to_csv(p, index=False))
+    return markdown + f"\n\n(Also as [CSV](tables/{name}.csv).)"
+
+
+def _save_figure(fig: plt.Figure, out_dir: Path, name: str) -> str:
+    (out_dir / "figures").mkdir(parents=True, exist_ok=True)
+    for ext in ("png", "pdf"):
+        atomic_write(
+            out_dir / "figures" / f"{name}.{ext}",
+            functools.partial(fig.savefig, dpi=130, format=ext),
+        )
+    plt.close(fig)
+    return f"![{name}](figures/{name}.png)"
+
+
+def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -> plt.Figure:
+    groups = list(table.groupby([c for c in ("k", "sensor") if c in table], sort=False))
+    fig, axes = plt.subplots(
+        1, len(groups) + 2, figsize=(5.2 * (len(groups) + 2), 4.8), layout="constrained"
+    )
+    for ax, (keys, group) in zip(axes, groups, strict=False):
+        x = np.arange(len(group))
+        for offset, metric, colour in (
+            (-0.27, "mean", "C0"),
+            (0.0, "P1", "C3"),
+            (0.27, "CE", "C2"),
+        ):
+            ax.bar(x + offset, group[metric], width=0.26, label=metric, color=colour)
+        ax.set_xticks(x, group["label"], rotation=60, ha="right", fontsize=8)
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        ax.set_title(
+            "lunar terrain: "
+            + ", ".join(f"{n} = {v}" for n, v in zip(("k", "sensor"), keys, strict=False)),
+            fontsize=10,
+        )
+        ax.axhline(0, color="0.3", lw=0.8)
+        ax.set_ylabel("landing value")
+        ax.legend(fontsize=8)
+    ax = axes[-2]
+    if pooled.size:
+        ax.hist(pooled, bins=80, density=True, color="0.6", label="standardised refinement")
+        grid = np.linspace(-5, 5, 400)
+        ax.plot(grid, stats.norm.pdf(grid), "k-", label="N(0, 1) (SPEC §2)")
+        ax.set_yscale("log")
+        ax.set_ylim(1e-4, None)
+        ax.legend(fontsize=8)
+    ax.set_title("refinement vs white Gaussian noise", fontsize=10)
+    ax = axes[-1]
+    if len(refinement):
+        acf = refinement[[f"acf_{lag}" for lag in LAGS]].to_numpy()
+        ax.errorbar(
+            LAGS,
+            acf.mean(axis=0),
+            yerr=acf.std(axis=0),
+            marker="o",
+            capsize=3,
+            label="lunar refinement (mean ± sd over terrains)",
+        )
+        ax.axhline(0, color="k", lw=0.8, label="white noise (SPEC §2)")
+        ax.set_xlabel("lag (cells)")
+        ax.set_ylabel("autocorrelation")
+        ax.legend(fontsize=8)
+    ax.set_title("spatial autocorrelation of the refinement", fontsize=10)
+    return fig
+
+
+def _stat(table: pd.DataFrame, policy: str, metric: str, **where: Any) -> float:
+    sel = table["policy"] == policy
+    for key, value in where.items():
+        sel &= table[key] == value
+    values = table.loc[sel, metric]
+    return float(values.iloc[0]) if len(values) else float("nan")
+
+
+def _claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[dict[str, str]]:
+    claims: list[dict[str, str]] = []
+
+    def claim(text: str, numbers: str, holds: bool | None) -> None:
+        verdict = (
+            "not tested (rows missing)"
+            if holds is None
+            else ("holds" if holds else "does not hold")
+        )
+        claims.append(
+            {"claim": text + " (lunar terrain)", "numbers here": numbers, "verdict": verdict}
+        )
+
+    regimes = table[[c for c in ("k", "sensor") if c in table]].drop_duplicates()
+    for _, regime in regimes.iterrows():
+        where = regime.to_dict()
+        tag = ", ".join(f"{n}={v}" for n, v in where.items())
+        present = set(table.loc[(table[list(where)] == pd.Series(where)).all(axis=1), "policy"])
+        heur = [
+            p
+            for p in present
+            if PolicySpec.parse(p).name in _RISK_AVERSE
+            and not PolicySpec.parse(p).name.startswith("mcts")
+        ]
+        if "mean" in present and heur:
+            best = max(heur, key=lambda p: _stat(table, p, "CE", **where))
+            m_ce, b_ce = _stat(table, "mean", "CE", **where), _stat(table, best, "CE", **where)
+            m_p1, b_p1 = _stat(table, "mean", "P1", **where), _stat(table, best, "P1", **where)
+            claim(
+                f"[{tag}] a risk-averse heuristic beats Mean on CE and P1",
+                f"{PolicySpec.parse(best).label}: CE {b_ce:.2f}, P1 {b_p1:.2f}; "
+                f"Mean: CE {m_ce:.2f}, P1 {m_p1:.2f}",
+                b_ce > m_ce and b_p1 > m_p1,
+            )
+        else:
+            claim(f"[{tag}] a risk-averse heuristic beats Mean on CE and P1", "", None)
+        if "mean" in present and "mean:explore" in present:
+            a, b = _stat(table, "mean:explore", "CE", **where), _stat(table, "mean", "CE", **where)
+            claim(
+                f"[{tag}] exploration raises Mean's CE",
+                f"Mean expl CE {a:.2f}; Mean {b:.2f}",
+                a > b,
+            )
+        if "mcts-belief" in present and "mcts-blackbox" in present:
+            a = _stat(table, "mcts-belief", "CE", **where)
+            b = _stat(table, "mcts-blackbox", "CE", **where)
+            claim(
+                f"[{tag}] the deployable MCTS (belief sampling) reaches within 1 of the "
+                "true-observation MCTS on CE",
+                f"mcts-belief CE {a:.2f}; mcts-blackbox CE {b:.2f}",
+                b - a <= 1.0,
+            )
+        if heur and "mcts-blackbox" in present:
+            best = max(
+                heur + (["mean"] if "mean" in present else []),
+                key=lambda p: _stat(table, p, "CE", **where),
+            )
+            a, b = _stat(table, best, "CE", **where), _stat(table, "mcts-blackbox", "CE", **where)
+            claim(
+                f"[{tag}] the best one-step heuristic stays within 1 of MCTS Blackbox on CE",
+                f"{PolicySpec.parse(best).label} CE {a:.2f}; MCTS Blackbox CE {b:.2f}",
+                b - a <= 1.0,
+            )
+    bound = bool((episodes["landing_value"] <= episodes["oracle_value"] + 1e-9).all())
+    claim(
+        "every landing value is at most the grid's oracle-exact value",
+        f"{len(episodes)} episodes",
+        bound,
+    )
+    return claims
+
+
+def physical_product(
+    episodes: pd.DataFrame,
+    out_dir: str | Path,
+    params: Params,
+    terrain_params: Mapping[str, Any] | None = None,
+) -> tuple[str, list[dict[str, str]]]:
+    """Product (h) from stored rows (module docstring).
+
+    Args:
+        episodes: Episode rows; those with ``terrain`` other than ``smooth`` are used.
+        out_dir: Where ``tables/`` and ``figures/`` are written.
+        params: The experiment's parameters (grid size, β) to regenerate terrains with.
+        terrain_params: The generator's parameters of the physical study (as in its
+            ``[study.terrain_params]``).
+
+    Returns:
+        The Markdown section and the claim dicts (``claim``, ``numbers here``, ``verdict``).
+
+    """
+    out_dir = Path(out_dir)
+    if "terrain" not in episodes:
+        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n", []
+    rows = episodes[episodes["terrain"] != "smooth"]
+    if rows.empty:
+        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n", []
+    table = physical_table(rows, params.beta)
+    refinement, pooled = refinement_statistics(rows, params, terrain_params)
+    claims = _claims(table, rows)
+    acf = refinement[[f"acf_{lag}" for lag in LAGS]].mean()
+    white = 2.0 / np.sqrt(2 * params.rows * params.cols)
+    summary = pd.DataFrame(
+        [
+            {
+                "terrains": len(refinement),
+                "std (σ_noise) mean": refinement["std"].mean(),
+                "std min": refinement["std"].min(),
+                "std max": refinement["std"].max(),
+                "skewness": refinement["skewness"].mean(),
+                "excess kurtosis": refinement["excess_kurtosis"].mean(),
+                "KS distance": refinement["ks_distance"].mean(),
+                **{f"acf lag {lag}": acf[f"acf_{lag}"] for lag in LAGS},
+            }
+        ]
+    )
+    shown = table.drop(columns=["policy"])
+    text = [
+        "## (h) Physical terrain: lunar DEMs with craters and rocks",
+        "",
+        "Landing value from slope and roughness under the pad; prior from the orbital view "
+        f"of the same DEM. {rows['grid'].nunique()} grids per regime; σ_noise is each "
+        "terrain's refinement std.",
+        "",
+        _save_table(shown, out_dir, "physical"),
+        "",
+        _save_figure(_figure(table, refinement, pooled), out_dir, "physical"),
+        "",
+        "### How far the refinement is from SPEC §2's white Gaussian noise",
+        "",
+        _save_table(summary, out_dir, "physical_refinement"),
+        "",
+        f"White Gaussian noise has skewness 0, excess kurtosis 0, autocorrelation 0 at every "
+        f"lag (±{white:.3f} at two standard errors on one {params.rows}x{params.cols} grid).",
+        "",
+        "### Claims on physical terrain",
+        "",
+        pd.DataFrame(claims).to_markdown(index=False) if claims else "(none)",
+        "",
+    ]
+    return "\n".join(text), claims

@@ -187,6 +187,12 @@ def _stat(table: pd.DataFrame, policy: str, metric: str, **where: Any) -> float:
     return float(values.iloc[0]) if len(values) else float("nan")
 
 
+def _named(present: set[str], name: str) -> str | None:
+    """The first policy key (sorted) whose policy name is ``name``, if any."""
+    keys = sorted(p for p in present if PolicySpec.parse(p).name == name)
+    return keys[0] if keys else None
+
+
 def _claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[dict[str, str]]:
     claims: list[dict[str, str]] = []
 
@@ -230,21 +236,22 @@ def _claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[dict[str, str]]
                 f"Mean expl CE {a:.2f}; Mean {b:.2f}",
                 a > b,
             )
-        if "mcts-belief" in present and "mcts-blackbox" in present:
-            a = _stat(table, "mcts-belief", "CE", **where)
-            b = _stat(table, "mcts-blackbox", "CE", **where)
+        belief, blackbox = _named(present, "mcts-belief"), _named(present, "mcts-blackbox")
+        if belief is not None and blackbox is not None:
+            a = _stat(table, belief, "CE", **where)
+            b = _stat(table, blackbox, "CE", **where)
             claim(
                 f"[{tag}] the deployable MCTS (belief sampling) reaches within 1 of the "
                 "true-observation MCTS on CE",
                 f"mcts-belief CE {a:.2f}; mcts-blackbox CE {b:.2f}",
                 b - a <= 1.0,
             )
-        if heur and "mcts-blackbox" in present:
+        if heur and blackbox is not None:
             best = max(
                 heur + (["mean"] if "mean" in present else []),
                 key=lambda p: _stat(table, p, "CE", **where),
             )
-            a, b = _stat(table, best, "CE", **where), _stat(table, "mcts-blackbox", "CE", **where)
+            a, b = _stat(table, best, "CE", **where), _stat(table, blackbox, "CE", **where)
             claim(
                 f"[{tag}] the best one-step heuristic stays within 1 of MCTS Blackbox on CE",
                 f"{PolicySpec.parse(best).label} CE {a:.2f}; MCTS Blackbox CE {b:.2f}",

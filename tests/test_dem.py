@@ -1,0 +1,308 @@
+"""Physical terrain from DEMs: geometry of the hazard assessment, the size distributions,
+GeoTIFF files, the lunar generator, the CLI and the experiment/report plumbing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import rasterio
+from rasterio.transform import Affine, from_origin
+from scipy import integrate, stats
+
+from touchdown.cli import main
+from touchdown.dem.craters import sample_crater_diameters
+from touchdown.dem.hazard import assess
+from touchdown.dem.report import autocorrelation, physical_product
+from touchdown.dem.rocks import rock_q, sample_rock_diameters
+from touchdown.dem.value import landing_value
+from touchdown.errors import TouchdownError
+from touchdown.experiments.config import parse_experiment
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+from touchdown.sweep import episode_rows
+from touchdown.terrain import Terrain, load_terrain, make_terrain, save_terrain
+
+SMALL = Params(rows=8, cols=8, z0=8, z_upd=6)
+
+
+def plane(shape, pixel, slope_deg, azimuth_deg):
+    y, x = (np.indices(shape) + 0.5) * pixel
+    g = np.tan(np.radians(slope_deg))
+    a = np.radians(azimuth_deg)
+    return 3.0 + g * (np.cos(a) * x + np.sin(a) * y)
+
+
+@pytest.mark.parametrize("pixel", [0.2, 0.3, 1.0])
+def test_tilted_plane_gives_its_slope_and_zero_roughness(pixel):
+    dem = plane((250, 260), pixel, 12.3, 37.0)
+    hazard = assess(dem, pixel, 4.0)
+    assert hazard.slope_deg.shape == (int(250 * pixel / 4), int(260 * pixel / 4))
+    assert np.all(np.abs(hazard.slope_deg - 12.3) <= 0.01)
+    assert np.all(hazard.roughness_m <= 1e-9)
+    assert not hazard.nodata.any()
+
+
+def test_box_rock_gives_its_height_in_the_covering_cell_only():
+    pixel, cell, h = 0.2, 4.0, 0.45
+    dem = np.zeros((200, 200))  # 10 x 10 cells of 20 x 20 px
+    # A 3 x 3 px box at the centre of cell (4, 6): pixels 89..91 and 129..131.
+    dem[89:92, 129:132] = h
+    hazard = assess(dem, pixel, cell)
+    pad_pixels = int(((np.indices((20, 20)) - 9.5) ** 2).sum(axis=0).__le__(100).sum())
+    worth = h * 9 / pad_pixels  # the fitted plane rises by the rock's share of the pad
+    assert abs(hazard.roughness_m[4, 6] - h) <= worth + 1e-9
+    others = np.ones((10, 10), dtype=bool)
+    others[4, 6] = False
+    assert np.all(hazard.roughness_m[others] == 0.0)
+    assert np.all(hazard.slope_deg[others] == 0.0)
+    # The mapping then makes the rock's cell hazardous (0.45 m > 0.3 m) and the rest safe.
+    y = landing_value(hazard.slope_deg, hazard.roughness_m)
+    assert y[4, 6] == -10.0 and np.all(y[others] == 10.0)
+
+
+def test_crater_diameters_follow_the_cumulative_power_law():
+    rng = np.random.default_rng(1)
+    b, lo, hi = 2.0, 2.0, 40.0
+    d = sample_crater_diameters(rng, 4000, b, lo, hi)
+
+    def cdf(x):  # N(D) = a D^-b truncated to [lo, hi]
+        return (lo**-b - np.clip(x, lo, hi) ** -b) / (lo**-b - hi**-b)
+
+    assert stats.kstest(d, cdf).pvalue > 0.01
+    wrong = lambda x: (lo**-1 - np.clip(x, lo, hi) ** -1) / (lo**-1 - hi**-1)  # noqa: E731
+    assert stats.kstest(d, wrong).pvalue < 1e-6
+
+
+def test_rock_diameters_follow_golombek_rapp():
+    rng = np.random.default_rng(2)
+    k, lo, hi = 0.03, 0.2, 2.0
+    d = sample_rock_diameters(rng, 4000, k, lo, hi)
+    q = rock_q(k)
+
+    def density(x):  # rocks per m^2 per m of diameter: -F'(D) / (pi D^2 / 4)
+        return k * q * np.exp(-q * x) / (np.pi * x**2 / 4)
+
+    total = integrate.quad(density, lo, hi)[0]
+
+    def cdf(x):
+        return np.array([integrate.quad(density, lo, v)[0] / total for v in np.atleast_1d(x)])
+
+    assert stats.kstest(d, cdf).pvalue > 0.01
+    other = sample_rock_diameters(np.random.default_rng(2), 4000, 0.3, lo, hi)
+    assert stats.kstest(other, cdf).pvalue < 1e-6
+
+
+def per_cell_reference(dem, pixel, cell, pad):
+    """Plain least squares, one cell at a time, straight from the definition."""
+    rows, cols = int(dem.shape[0] * pixel / cell + 1e-9), int(dem.shape[1] * pixel / cell + 1e-9)
+    slope = np.full((rows, cols), np.nan)
+    rough = np.full((rows, cols), np.nan)
+    for i in range(rows):
+        for j in range(cols):
+            cy, cx = (i + 0.5) * cell, (j + 0.5) * cell
+            pts = []
+            for r in range(dem.shape[0]):
+                for c in range(dem.shape[1]):
+                    y, x = (r + 0.5) * pixel - cy, (c + 0.5) * pixel - cx
+                    if x * x + y * y <= (pad / 2) ** 2 + 1e-12:
+                        pts.append((x, y, dem[r, c]))
+            p = np.array(pts)
+            if np.isnan(p[:, 2]).any():
+                continue
+            a = np.column_stack([np.ones(len(p)), p[:, 0], p[:, 1]])
+            coef = np.linalg.lstsq(a, p[:, 2], rcond=None)[0]
+            slope[i, j] = np.degrees(np.arctan(np.hypot(coef[1], coef[2])))
+            rough[i, j] = np.abs(p[:, 2] - a @ coef).max()
+    return slope, rough
+
+
+@pytest.mark.parametrize(
+    ("shape", "pixel", "cell", "pad"),
+    [((40, 50), 0.2, 1.6, 1.6), ((31, 29), 0.3, 2.0, 2.0), ((36, 36), 0.25, 1.5, 2.4)],
+)
+def test_vectorised_assessment_equals_per_cell_least_squares(shape, pixel, cell, pad):
+    rng = np.random.default_rng(sum(shape))
+    dem = rng.normal(0, 0.3, shape) + np.cumsum(rng.normal(0, 0.05, shape), axis=1)
+    dem[3, 4] = np.nan
+    hazard = assess(dem, pixel, cell, pad)
+    slope, rough = per_cell_reference(dem, pixel, cell, pad)
+    np.testing.assert_allclose(hazard.slope_deg, slope, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(hazard.roughness_m, rough, rtol=1e-9, atol=1e-9)
+    assert hazard.nodata.sum() >= 1 and np.array_equal(hazard.nodata, np.isnan(slope))
+
+
+def write_tif(path, dem, transform=None, nodata=None):
+    kwargs = {"transform": transform} if transform is not None else {}
+    with rasterio.open(
+        path, "w", driver="GTiff", height=dem.shape[0], width=dem.shape[1], count=1,
+        dtype="float64", nodata=nodata, **kwargs,
+    ) as dst:  # fmt: skip
+        dst.write(dem, 1)
+
+
+def run(capsys, *args):
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_geotiff_round_trip_uses_the_geotransforms_pixel_size(tmp_path, capsys):
+    rng = np.random.default_rng(5)
+    dem = np.cumsum(rng.normal(0, 0.05, (64, 72)), axis=0) + rng.normal(0, 0.02, (64, 72))
+    dem[10, 10] = -9999.0
+    tif = tmp_path / "dem.tif"
+    write_tif(tif, dem, from_origin(500.0, 900.0, 0.5, 0.5), nodata=-9999.0)
+    out = tmp_path / "t.npz"
+    code, stdout, err = run(capsys, "terrain", "--dem", tif, "--out", out, "--cell-size", 4)
+    assert code == 0, err
+    assert "1 of 72 cells have no-data" in stdout
+    land = load_terrain(out)
+    expected = dem.copy()
+    expected[10, 10] = np.nan
+    hazard = assess(expected, 0.5, 4.0)
+    np.testing.assert_array_equal(land.slope_deg, hazard.slope_deg)
+    np.testing.assert_array_equal(land.roughness_m, hazard.roughness_m)
+    assert land.shape == (8, 9) and land.dem_pixel_m == 0.5
+    assert land.truth[1, 1] == -10.0  # the no-data pixel's cell is hazardous
+    wrong = assess(expected, 1.0, 4.0)
+    assert wrong.slope_deg.shape != hazard.slope_deg.shape
+    # --save-dem writes what --dem reads back, pixel size included.
+    tif2, out2 = tmp_path / "l.tif", tmp_path / "l.npz"
+    code, _, err = run(
+        capsys, "terrain", "--generator", "lunar", "--seed", 1, "--out", out2,
+        "--save-dem", tif2, "--rows", 6, "--cols", 5,
+    )  # fmt: skip
+    assert code == 0, err
+    code, _, err = run(capsys, "terrain", "--dem", tif2, "--out", tmp_path / "l2.npz")
+    assert code == 0, err
+    a, b = load_terrain(out2), load_terrain(tmp_path / "l2.npz")
+    assert a.shape == (6, 5)
+    np.testing.assert_allclose(a.slope_deg, b.slope_deg, atol=1e-3)  # float32 file
+
+
+def bad_files(tmp_path):
+    text = tmp_path / "text.tif"
+    text.write_text("not a raster\n")
+    bare = tmp_path / "bare.tif"
+    write_tif(bare, np.zeros((40, 40)))
+    tiny = tmp_path / "tiny.tif"
+    write_tif(tiny, np.zeros((5, 5)), from_origin(0, 5, 0.5, 0.5))
+    skew = tmp_path / "skew.tif"
+    write_tif(skew, np.zeros((40, 40)), Affine(0.5, 0, 0, 0, -0.25, 10))
+    empty = tmp_path / "empty.tif"
+    write_tif(empty, np.full((40, 40), -1.0), from_origin(0, 20, 0.5, 0.5), nodata=-1.0)
+    return {
+        "not a raster": (text, "is not a raster"),
+        "no pixel size": (bare, "no pixel size"),
+        "smaller than a cell": (tiny, "smaller than one"),
+        "non-square pixels": (skew, "non-square pixels"),
+        "all no-data": (empty, "holds no data"),
+        "missing": (tmp_path / "nope.tif", "does not exist"),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "not a raster",
+        "no pixel size",
+        "smaller than a cell",
+        "non-square pixels",
+        "all no-data",
+        "missing",
+    ],
+)
+def test_bad_dem_file_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
+    path, words = bad_files(tmp_path)[case]
+    out, png = tmp_path / "out.npz", tmp_path / "p.png"
+    code, stdout, err = run(capsys, "terrain", "--dem", path, "--out", out, "--png", png)
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("touchdown: error:") and words in err
+    assert not out.exists() and not png.exists()
+
+
+def test_pixel_size_option_for_a_file_without_geotransform(tmp_path, capsys):
+    bare = tmp_path / "bare.tif"
+    write_tif(bare, plane((40, 40), 0.25, 5.0, 0.0))
+    code, _, err = run(capsys, "terrain", "--dem", bare, "--out", tmp_path / "t.npz",
+                       "--pixel-size", 0.25, "--cell-size", 2)  # fmt: skip
+    assert code == 0, err
+    land = load_terrain(tmp_path / "t.npz")
+    assert land.shape == (5, 5) and np.allclose(land.slope_deg, 5.0, atol=0.01)
+
+
+def test_smooth_generator_is_bit_identical_to_the_default_draw():
+    a = make_terrain(SMALL, 7, 3)
+    b = make_terrain(SMALL, 7, 3, generator="smooth")
+    assert np.array_equal(a.prior, b.prior) and np.array_equal(a.refinement, b.refinement)
+
+
+def test_lunar_terrain_is_seeded_physical_and_round_trips(tmp_path):
+    a = make_terrain(SMALL, 4, 1, generator="lunar")
+    b = make_terrain(SMALL, 4, 1, generator="lunar")
+    c = make_terrain(SMALL, 4, 2, generator="lunar")
+    assert np.array_equal(a.truth, b.truth) and not np.array_equal(a.truth, c.truth)
+    assert a.dem is not None and a.dem.shape == (160, 160)
+    assert a.sigma_noise == pytest.approx(float(np.std(a.refinement)))
+    np.testing.assert_allclose(a.truth, landing_value(a.slope_deg, a.roughness_m))
+    assert a.generator == "lunar"
+    save_terrain(a, tmp_path / "a.npz")
+    back = load_terrain(tmp_path / "a.npz")
+    for name in ("prior", "refinement", "slope_deg", "roughness_m", "dem"):
+        assert np.array_equal(getattr(back, name), getattr(a, name)), name
+    assert back.generator == "lunar" and back.dem_pixel_m == 0.2
+    with pytest.raises(TouchdownError, match="unknown parameter 'craters'"):
+        make_terrain(SMALL, 4, 1, generator="lunar", craters=3)
+
+
+def test_terrain_refuses_a_hazard_layer_of_another_shape():
+    with pytest.raises(TouchdownError, match="slope_deg has shape"):
+        Terrain(prior=np.zeros((3, 3)), refinement=np.zeros((3, 3)), slope_deg=np.zeros((2, 3)))
+
+
+def test_study_terrain_and_its_parameters():
+    base = {"name": "x", "study": [{"name": "p", "policies": ["mean"], "terrain": "lunar"}]}
+    exp = parse_experiment(base, "t")
+    assert exp.studies[0].terrain == "lunar"
+    bad = {"name": "x", "study": [{**base["study"][0], "terrain_params": {"rocks": 1}}]}
+    with pytest.raises(TouchdownError, match="unknown parameter 'rocks'"):
+        parse_experiment(bad, "t")
+    with pytest.raises(TouchdownError, match="unknown terrain 'moon'"):
+        parse_experiment({"name": "x", "study": [{**base["study"][0], "terrain": "moon"}]}, "t")
+    with pytest.raises(TouchdownError, match="sets sigma_noise"):
+        parse_experiment({"name": "x", "study": [{**base["study"][0], "sigma_noise": 2}]}, "t")
+
+
+def test_rows_carry_the_terrain_and_product_h_reads_them(tmp_path):
+    specs = [PolicySpec.parse(p) for p in ("mean", "entropic-max", "mcts-blackbox", "oracle-exact")]
+    params = SMALL.with_(k=15.0)
+    rows = pd.DataFrame(episode_rows(params, specs, 0, range(3), terrain="lunar"))
+    smooth = pd.DataFrame(episode_rows(params, specs[:1], 0, range(1)))
+    assert set(rows["terrain"]) == {"lunar"} and set(smooth["terrain"]) == {"smooth"}
+    sigmas = rows.groupby("grid")["sigma_noise"].first()
+    for grid, sigma in sigmas.items():
+        assert sigma == pytest.approx(make_terrain(params, 0, grid, generator="lunar").sigma_noise)
+    rows["seed"] = 0
+    text, claims = physical_product(pd.concat([rows, smooth.assign(seed=0)]), tmp_path, params)
+    assert "(h) Physical terrain" in text
+    assert (tmp_path / "figures" / "physical.png").is_file()
+    table = pd.read_csv(tmp_path / "tables" / "physical.csv")
+    assert table["grids"].eq(3).all() and len(table) == len(specs)
+    mean_row = table[table["label"] == "Mean"].iloc[0]
+    assert mean_row["mean"] == pytest.approx(rows[rows.policy == "mean"]["landing_value"].mean())
+    verdicts = {c["claim"]: c["verdict"] for c in claims}
+    assert (
+        verdicts["every landing value is at most the grid's oracle-exact value (lunar terrain)"]
+        == "holds"
+    )
+    stats_table = pd.read_csv(tmp_path / "tables" / "physical_refinement.csv")
+    assert stats_table["terrains"].iloc[0] == 3
+
+
+def test_autocorrelation_is_zero_for_white_noise_and_one_for_smooth_fields():
+    rng = np.random.default_rng(0)
+    white = autocorrelation(rng.standard_normal((300, 300)))
+    assert np.all(np.abs(white) < 0.02)
+    smooth = autocorrelation(np.add.outer(np.arange(300.0), np.arange(300.0)))
+    assert np.all(smooth > 0.99)

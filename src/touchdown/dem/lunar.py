@@ -37,7 +37,11 @@ class LunarParams:
         cell_m: Grid cell size (metres).
         pad_m: Lander pad diameter (metres); ``None`` means ``cell_m``.
         orbital_gsd_m: Ground sample distance of the orbital map behind the prior (metres).
-        rms_height_m: RMS height of the fractal base surface (metres).
+        rms_height_m: RMS height of the fractal base surface over a square of side
+            ``rms_baseline_m`` (metres); a DEM of another extent L (the square root of its
+            area) gets rms_height_m·(L / rms_baseline_m)^H, as a fractal surface does, so the
+            surface is equally rough at every grid size.
+        rms_baseline_m: The side of the square ``rms_height_m`` refers to (metres).
         hurst: Hurst exponent of the base surface (power spectrum ∝ f^−(2H+2)), in (0, 1].
         crater_coefficient: Craters of diameter ≥ 1 m per square metre (a of N(D) = a·D^−b);
             the default 10^−1.6 is about a third of the lunar equilibrium density 10^−1.1.
@@ -61,6 +65,7 @@ class LunarParams:
     pad_m: float | None = None
     orbital_gsd_m: float = 1.0
     rms_height_m: float = 0.8
+    rms_baseline_m: float = 120.0
     hurst: float = 0.9
     crater_coefficient: float = 10**-1.6
     crater_exponent: float = 2.0
@@ -90,6 +95,7 @@ class LunarParams:
         for name in (
             "pixel_m",
             "cell_m",
+            "rms_baseline_m",
             "orbital_gsd_m",
             "crater_d_min_m",
             "rock_d_min_m",
@@ -140,7 +146,9 @@ class LunarParams:
 def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> Array:
     """The synthetic DEM (metres) of one grid: fractal base, then craters, then rocks."""
     shape = lunar.dem_shape(params)
-    dem = fractal_surface(rng, shape, lunar.rms_height_m, lunar.hurst)
+    extent = float(np.sqrt(shape[0] * shape[1])) * lunar.pixel_m
+    rms = lunar.rms_height_m * (extent / lunar.rms_baseline_m) ** lunar.hurst
+    dem = fractal_surface(rng, shape, rms, lunar.hurst)
     add_craters(
         dem,
         rng,

@@ -54,6 +54,7 @@ class Params:
         prior_smoothing: Std of the Gaussian filter of the default prior (cells), §2.
         prior_min: Minimum of the rescaled default prior, §2.
         prior_max: Maximum of the rescaled default prior, §2.
+        sensor: Sensor model of a look, a name of :data:`touchdown.sensors.SENSORS`, §10.
 
     """
 
@@ -73,6 +74,7 @@ class Params:
     prior_smoothing: float = 4.0
     prior_min: float = -10.0
     prior_max: float = 10.0
+    sensor: str = "designed"
 
     def __post_init__(self) -> None:
         for name in _INT_FIELDS:
@@ -125,6 +127,10 @@ class Params:
         for ok, message in checks:
             if not ok:
                 raise TouchdownError(message)
+        from touchdown.sensors import SENSORS  # the registry imports this module
+
+        if not isinstance(self.sensor, str) or self.sensor not in SENSORS:
+            raise TouchdownError(f"unknown sensor {self.sensor!r} (known: {', '.join(SENSORS)})")
         i, j = self.start_cell
         if not (0 <= i < self.rows and 0 <= j < self.cols):
             raise TouchdownError(f"start ({i}, {j}) is outside the {self.rows}x{self.cols} grid")

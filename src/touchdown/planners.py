@@ -23,7 +23,8 @@ from touchdown.grid import (
 )
 from touchdown.params import Params
 from touchdown.scores import Score, get_score
-from touchdown.sensing import Belief, sigma_after
+from touchdown.sensing import Belief
+from touchdown.sensors import Sensor, sensor_for
 from touchdown.terrain import Terrain
 
 Array = NDArray[np.float64]
@@ -40,19 +41,20 @@ class Policy(Protocol):
 
 
 def exploration_gain(
-    belief: Belief, cell: tuple[int, int], z: int, params: Params
+    belief: Belief, cell: tuple[int, int], z: int, params: Params, sensor: Sensor | None = None
 ) -> NDArray[np.float64]:
     """G_t(a) for every action a (§5), a ``[5]`` array in ACTIONS order.
 
-    G_t(a) = Σ over c in F(T(s, a), z − 1) of max(0, σ_t(c) − σ_new(z − 1))·μ_t(c).
+    G_t(a) = Σ over c in F(T(s, a), z − 1) of (σ_t(c) − σ'_{z−1}(c))·μ_t(c), σ' the σ the
+    sensor model predicts after one look at z − 1 (§10; for ``designed`` the paper's
+    max(0, σ_t(c) − σ_new(z − 1))).
     """
+    sensor = sensor_for(params) if sensor is None else sensor
     gains = np.zeros(len(ACTIONS))
     z_next = z - 1
-    s_new = sigma_after(z_next, params)
-    if s_new >= params.sigma_noise:
-        return gains  # σ ≤ σ_noise everywhere, so nothing can be refined: every gain is zero
-    value = belief.sigma - s_new
-    np.maximum(value, 0.0, out=value)
+    value = belief.sigma - sensor.predicted_sigma(belief.sigma, z_next)
+    if not np.any(value):
+        return gains  # the look would refine nothing: every gain is zero
     value *= belief.mu
     shape = (belief.mu.shape[0], belief.mu.shape[1])
     seen: dict[tuple[int, int], float] = {}
@@ -71,6 +73,7 @@ def target_objective(
     z: int,
     params: Params,
     explore: bool,
+    sensor: Sensor | None = None,
 ) -> Array:
     """S_t(c) over the grid, −inf outside R_t (§5).
 
@@ -82,7 +85,7 @@ def target_objective(
     values = score(belief.mu, belief.sigma, reachable, beta=params.beta, alpha=params.alpha)
     objective = values - params.travel_weight * dist
     if explore and params.lambda_explore != 0.0:
-        gains = exploration_gain(belief, cell, z, params)
+        gains = exploration_gain(belief, cell, z, params, sensor)
         if np.any(gains):
             objective = objective + params.lambda_explore * gains[step_toward_table(cell, shape)]
     return np.where(reachable, objective, -np.inf)
@@ -99,11 +102,14 @@ class OneStepPlanner:
         self.params = params
         self.score: Score = get_score(score) if isinstance(score, str) else score
         self.explore = explore
+        self.sensor = sensor_for(params)
         self.last_target: int | None = None
 
     def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
         """Target the best reachable cell and step toward it."""
-        objective = target_objective(self.score, belief, cell, z, self.params, self.explore)
+        objective = target_objective(
+            self.score, belief, cell, z, self.params, self.explore, self.sensor
+        )
         target = int(np.argmax(objective))
         self.last_target = target
         shape = (belief.mu.shape[0], belief.mu.shape[1])

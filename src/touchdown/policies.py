@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from touchdown.decode import DecodePlanner
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy
@@ -29,7 +30,10 @@ class PolicySpec:
         alpha: CVaR/EVaR level; ``None`` means the problem's ``alpha``.
         iterations: MCTS iterations per decision; ``None`` means the MCTS default.
         exploration_constant: MCTS UCT constant; ``None`` means the MCTS default.
-        score: Rollout score of ``mcts-blackbox``; ``None`` means ``mean``.
+        score: Rollout score of ``mcts-blackbox`` and ``mcts-belief``; ``None`` means ``mean``.
+        lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
+        policy_seed: Seed of the policy's own random stream (``mcts-belief``, and
+            ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
 
     """
 
@@ -40,6 +44,7 @@ class PolicySpec:
     exploration_constant: float | None = None
     score: str | None = None
     lambda_explore: float | None = None
+    policy_seed: int | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -64,8 +69,17 @@ class PolicySpec:
                 f"--iterations and --exploration-constant apply to mcts-* policies, "
                 f"not {self.name!r}"
             )
-        if self.score is not None and self.name != "mcts-blackbox":
-            raise TouchdownError(f"--score applies to mcts-blackbox, not {self.name!r}")
+        if self.score is not None and self.name not in SAMPLING_POLICIES:
+            raise TouchdownError(
+                f"--score applies to {' and '.join(SAMPLING_POLICIES)}, not {self.name!r}"
+            )
+        if self.policy_seed is not None:
+            if self.name not in SAMPLING_POLICIES:
+                raise TouchdownError(
+                    f"--policy-seed applies to {' and '.join(SAMPLING_POLICIES)}, not {self.name!r}"
+                )
+            if self.policy_seed < 0:
+                raise TouchdownError(f"policy seed must be >= 0, got {self.policy_seed}")
         if self.lambda_explore is not None and not self.explore:
             raise TouchdownError(
                 f"lambda_explore applies to exploratory planners ({self.name}:explore)"
@@ -90,7 +104,7 @@ class PolicySpec:
             try:
                 if key == "score":
                     kwargs[key] = value
-                elif key == "iterations":
+                elif key in ("iterations", "policy_seed"):
                     kwargs[key] = int(value)
                 else:
                     kwargs[key] = float(value)
@@ -108,7 +122,14 @@ class PolicySpec:
         parts = [self.name]
         if self.explore:
             parts.append("explore")
-        for field in ("alpha", "iterations", "exploration_constant", "score", "lambda_explore"):
+        for field in (
+            "alpha",
+            "iterations",
+            "exploration_constant",
+            "score",
+            "lambda_explore",
+            "policy_seed",
+        ):
             value = getattr(self, field)
             if value is not None:
                 parts.append(f"{field.replace('_', '-')}={value}")
@@ -120,12 +141,14 @@ class PolicySpec:
         base = LABELS.get(self.name, self.name)
         if self.name in ("cvar", "evar", "mcts-cvar") and self.alpha is not None:
             base = f"{base} {self.alpha:.2f}"
-        if self.score is not None and self.name == "mcts-blackbox":
+        if self.score is not None and self.name in SAMPLING_POLICIES:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
+        if self.policy_seed is not None:
+            base = f"{base} seed={self.policy_seed}"
         return f"{base} expl" if self.explore else base
 
 
@@ -143,7 +166,12 @@ LABELS: dict[str, str] = {
     "mcts-entropic-max": "MCTS Max σ",
     "mcts-oracle": "MCTS Oracle",
     "mcts-blackbox": "MCTS Blackbox",
+    "mcts-belief": "MCTS Belief",
+    "decode": "Decode",
 }
+
+#: Policies that read ``score`` (their rollout score) and ``policy_seed`` (§6, §11).
+SAMPLING_POLICIES: tuple[str, ...] = ("mcts-blackbox", "mcts-belief")
 
 #: Builds the per-episode policy from its spec, the problem and the (true) terrain.
 Builder = Callable[[PolicySpec, Params, Terrain], Policy]
@@ -186,6 +214,7 @@ def _one_step(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 
 
 register_policy("oracle-exact", lambda spec, params, terrain: OracleExact(params, terrain))
+register_policy("decode", lambda spec, params, terrain: DecodePlanner(params, terrain))
 
 #: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (

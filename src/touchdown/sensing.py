@@ -1,4 +1,8 @@
-"""Altitude-limited sensing and the belief (μ, σ) it updates (SPEC §3)."""
+"""Altitude-limited sensing and the belief (μ, σ) it updates (SPEC §3, §10).
+
+The schedule w(z), the belief and the touchdown reveal live here; what one look does to the
+belief is the sensor model's (:mod:`touchdown.sensors`), chosen by ``Params.sensor``.
+"""
 
 from __future__ import annotations
 
@@ -54,7 +58,19 @@ class Belief:
 
 
 def sense(belief: Belief, terrain: Terrain, cell: tuple[int, int], z: int, params: Params) -> None:
-    """The sensing update at ``cell`` and altitude ``z`` over the footprint F(cell, z) (§3).
+    """One look at ``cell`` and altitude ``z`` by the sensor model ``params.sensor`` (§3, §10).
+
+    Updates ``belief`` in place over the footprint F(cell, z); cells outside it are unchanged.
+    """
+    from touchdown.sensors import sensor_for
+
+    sensor_for(params).sense(belief, terrain, cell, z)
+
+
+def designed_update(
+    belief: Belief, terrain: Terrain, cell: tuple[int, int], z: int, params: Params
+) -> None:
+    """The paper's designed update at ``cell`` and altitude ``z`` (§3).
 
     In F: σ ← min(σ, σ_noise·(1 − w(z))) and μ ← prior + w(z)·refinement; outside F nothing
     changes. Only the footprint's bounding window is touched.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -12,7 +13,8 @@ from touchdown.grid import ACTIONS, is_lateral, move, unravel
 from touchdown.params import Params
 from touchdown.planners import Policy
 from touchdown.policies import PolicySpec, build_policy
-from touchdown.sensing import Belief, sense, touchdown
+from touchdown.sensing import Belief, touchdown
+from touchdown.sensors import sensor_for
 from touchdown.terrain import Terrain
 
 
@@ -29,6 +31,8 @@ class EpisodeRecord:
         landing_cell: Where the lander touched down.
         landing_value: v = Y(landing) − c_move × lateral_moves (§1).
         lateral_moves: Number of lateral actions, saturated ones included.
+        sensor: The sensor model of the episode (§10).
+        noise_seed: (seed, grid) of the observation noise the episode's world used (§10).
 
     """
 
@@ -40,6 +44,8 @@ class EpisodeRecord:
     landing_cell: tuple[int, int]
     landing_value: float
     lateral_moves: int
+    sensor: str = "designed"
+    noise_seed: tuple[int, int] = (0, 0)
 
     @property
     def action_names(self) -> list[str]:
@@ -57,6 +63,8 @@ class EpisodeRecord:
             "path": [list(c) for c in self.path],
             "targets": [None if t is None else list(t) for t in self.targets],
             "step_seconds": list(self.step_seconds),
+            "sensor": self.sensor,
+            "noise_seed": list(self.noise_seed),
         }
 
 
@@ -72,11 +80,13 @@ def run_episode(
     terrain: Terrain,
     params: Params,
     belief: Belief | None = None,
+    observe: Callable[[Belief, tuple[int, int], int], None] | None = None,
 ) -> EpisodeRecord:
     """Run one episode: at z = z0, …, 1 sense, decide (timed), move; then touch down.
 
     ``policy`` is a spec (built here for this terrain) or a ready policy object. ``params``
-    must match the terrain's shape (see :meth:`Terrain.params_for`).
+    must match the terrain's shape (see :meth:`Terrain.params_for`); its ``sensor`` makes the
+    looks (§10). ``observe(belief, cell, z)``, if given, is called after every look.
     """
     if isinstance(policy, (PolicySpec, str)):
         spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
@@ -87,10 +97,12 @@ def run_episode(
         agent = policy
     if terrain.shape != params.shape:
         raise ValueError(f"terrain shape {terrain.shape} does not match params {params.shape}")
-    # From the initial belief, sensing above z_upd (w = 0) provably changes nothing: no cell
-    # has been refined yet, so μ already equals the prior and σ already equals σ_noise.
+    # From the initial belief, a look above z_upd provably changes nothing for a sensor that
+    # says so (designed: w = 0 writes μ = prior, σ = σ_noise; gaussian: no information).
     fresh = belief is None
     belief = Belief.initial(terrain, params) if belief is None else belief
+    sensor = sensor_for(params)
+    quiet = getattr(sensor, "silent_above_z_upd", False)
     shape = params.shape
     cell = params.start_cell
     path = [cell]
@@ -99,8 +111,10 @@ def run_episode(
     seconds: list[float] = []
     clock = time.perf_counter
     for z in range(params.z0, 0, -1):
-        if not (fresh and z > params.z_upd):
-            sense(belief, terrain, cell, z, params)
+        if not (fresh and quiet and z > params.z_upd):
+            sensor.sense(belief, terrain, cell, z)
+        if observe is not None:
+            observe(belief, cell, z)
         t0 = clock()
         action = agent.act(belief, cell, z)
         seconds.append(clock() - t0)
@@ -123,6 +137,8 @@ def run_episode(
         landing_cell=cell,
         landing_value=landing_value(terrain, cell, lateral, params.c_move),
         lateral_moves=lateral,
+        sensor=params.sensor,
+        noise_seed=terrain.noise_seed,
     )
 
 

@@ -71,13 +71,16 @@ class Terrain:
     """A fixed terrain: ``prior`` (μ_init) and ``refinement`` (Δ), both ``[rows, cols]``.
 
     ``start`` and ``sigma_noise`` are what a terrain file may carry (§2); ``None`` means the
-    problem parameters decide.
+    problem parameters decide. ``seed`` and ``grid`` say which draw of §2 this is; they also
+    seed the world's observation noise (§10), seed 0 and grid 0 when absent.
     """
 
     prior: Array
     refinement: Array
     start: tuple[int, int] | None = None
     sigma_noise: float | None = None
+    seed: int | None = None
+    grid: int | None = None
 
     def __post_init__(self) -> None:
         prior = _as_map(self.prior, "prior")
@@ -103,6 +106,38 @@ class Terrain:
             if not np.isfinite(s) or s < 0:
                 raise TouchdownError(f"sigma_noise must be finite and >= 0, got {s}")
             object.__setattr__(self, "sigma_noise", s)
+        for name in ("seed", "grid"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+                raise TouchdownError(f"{name} must be a non-negative integer, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        object.__setattr__(self, "_noise", {})
+
+    @property
+    def noise_seed(self) -> tuple[int, int]:
+        """(seed, grid) of the observation-noise stream (§10): the terrain's, else (0, 0)."""
+        return (
+            0 if self.seed is None else self.seed,
+            0 if self.grid is None else self.grid,
+        )
+
+    def observation_noise(self, z0: int) -> Array:
+        """ε(z, c) ~ N(0, 1) of the world, ``[z0, rows, cols]``, index z − 1 (§10).
+
+        Drawn once per terrain and z0 from ``default_rng(SeedSequence(seed, spawn_key=(grid,
+        1)))``, so every policy on this grid that looks at c from altitude z sees the same ε;
+        read-only.
+        """
+        cache: dict[int, Array] = self._noise  # type: ignore[attr-defined]
+        if z0 not in cache:
+            seed, grid = self.noise_seed
+            rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(grid, 1)))
+            noise = rng.standard_normal((z0, *self.shape))
+            noise.setflags(write=False)
+            cache[z0] = noise
+        return cache[z0]
 
     @cached_property
     def truth(self) -> Array:
@@ -172,7 +207,7 @@ def make_terrain(
     rng = grid_rng(seed, grid)
     prior_map = prior_fn(rng, params)
     refinement_map = refinement_fn(rng, params)
-    return Terrain(prior=prior_map, refinement=refinement_map)
+    return Terrain(prior=prior_map, refinement=refinement_map, seed=seed, grid=grid)
 
 
 def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
@@ -186,6 +221,10 @@ def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
         arrays["start"] = np.array(terrain.start, dtype=np.int64)
     if terrain.sigma_noise is not None:
         arrays["sigma_noise"] = np.array(terrain.sigma_noise, dtype=np.float64)
+    for name in ("seed", "grid"):
+        value = getattr(terrain, name)
+        if value is not None:
+            arrays[name] = np.array(value, dtype=np.int64)
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as handle:
@@ -222,12 +261,22 @@ def load_terrain(path: str | os.PathLike[str]) -> Terrain:
         if raw.size != 1 or not real:
             raise TouchdownError(f"terrain file {path}: 'sigma_noise' must be one number")
         sigma_noise = float(raw.reshape(()))
+    ids: dict[str, int] = {}
+    for name in ("seed", "grid"):
+        if name in contents:
+            raw = np.asarray(contents[name])
+            if raw.size != 1 or not np.issubdtype(raw.dtype, np.integer) or int(raw.flat[0]) < 0:
+                raise TouchdownError(
+                    f"terrain file {path}: {name!r} must be one non-negative integer"
+                )
+            ids[name] = int(raw.flat[0])
     try:
         return Terrain(
             prior=contents["prior"],
             refinement=contents["refinement"],
             start=start,
             sigma_noise=sigma_noise,
+            **ids,
         )
     except TouchdownError as exc:
         raise TouchdownError(f"terrain file {path}: {exc}") from None

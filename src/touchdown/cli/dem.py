@@ -6,6 +6,7 @@ gains one decorator and one branch.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,6 +157,7 @@ def dem_command(
             dem = lunar_dem(grid_rng(seed, grid), params, lunar)
             pixel = lunar.pixel_m
             built, _ = terrain_from_dem(dem, pixel, lunar.hazard, generator="lunar")
+            built = dataclasses.replace(built, seed=seed, grid=grid)
         else:
             for flag, value in (
                 ("--cell-size", args.cell_size),
@@ -185,6 +187,8 @@ def dem_command(
         dem=built.dem,
         dem_pixel_m=built.dem_pixel_m,
         generator=built.generator,
+        seed=built.seed,
+        grid=built.grid,
     )
     if args.png is not None:
         from touchdown.dem.pictures import save_preview

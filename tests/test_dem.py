@@ -306,3 +306,38 @@ def test_autocorrelation_is_zero_for_white_noise_and_one_for_smooth_fields():
     assert np.all(np.abs(white) < 0.02)
     smooth = autocorrelation(np.add.outer(np.arange(300.0), np.arange(300.0)))
     assert np.all(smooth > 0.99)
+
+
+def test_terrain_command_writes_what_the_lunar_generator_draws(tmp_path, capsys):
+    out, png = tmp_path / "l.npz", tmp_path / "l.png"
+    code, stdout, err = run(
+        capsys, "terrain", "--generator", "lunar", "--seed", 2, "--grid", 5, "--out", out,
+        "--png", png, "--rows", 6, "--cols", 7,
+    )  # fmt: skip
+    assert code == 0, err
+    land = load_terrain(out)
+    drawn = make_terrain(Params(rows=6, cols=7), 2, 5, generator="lunar")
+    assert np.array_equal(land.prior, drawn.prior)
+    assert np.array_equal(land.refinement, drawn.refinement)
+    assert (land.seed, land.grid) == (2, 5) == (drawn.seed, drawn.grid)
+    assert land.sigma_noise == pytest.approx(drawn.sigma_noise)
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # show draws the hazard row for it
+    shown = tmp_path / "s.png"
+    code, _, err = run(
+        capsys, "show", "--terrain", out, "--policy", "mean", "--out", shown, "--z0", 6,
+        "--z-upd", 4,
+    )  # fmt: skip
+    assert code == 0, err
+    assert shown.is_file()
+    from touchdown.render import summary_figure
+    from touchdown.simulate import run_episode
+
+    params = land.params_for(Params(z0=6, z_upd=4))
+    record = run_episode("mean", land, params)
+    plain = Terrain(prior=land.prior, refinement=land.refinement)
+    with_dem = summary_figure(record, land, params)
+    without = summary_figure(record, plain, params)
+    titles = [ax.get_title() for ax in with_dem.axes]
+    assert "DEM hillshade and path" in titles and "slope (deg) under the pad" in titles
+    assert len(with_dem.axes) > len(without.axes)

@@ -341,3 +341,21 @@ def test_terrain_command_writes_what_the_lunar_generator_draws(tmp_path, capsys)
     titles = [ax.get_title() for ax in with_dem.axes]
     assert "DEM hillshade and path" in titles and "slope (deg) under the pad" in titles
     assert len(with_dem.axes) > len(without.axes)
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        (["--pixel-size", 0.5], "only for a file without one"),
+        (["--rows", 4], "--rows comes from the DEM"),
+        (["--generator", "lunar"], "either --dem or --generator"),
+        (["--save-dem", "x.tif"], "--save-dem is for --generator lunar"),
+    ],
+)
+def test_bad_dem_options_are_one_line(tmp_path, capsys, extra, words):
+    tif = tmp_path / "dem.tif"
+    write_tif(tif, np.zeros((40, 40)), from_origin(0, 20, 0.5, 0.5))
+    out = tmp_path / "t.npz"
+    code, _, err = run(capsys, "terrain", "--dem", tif, "--out", out, "--seed", 1, *extra)
+    assert code == 2 and err.count("\n") == 1 and words in err
+    assert not out.exists()

@@ -47,6 +47,7 @@ def draw_dem(ax: Axes, terrain: Terrain, with_heights: bool = True):  # type: ig
     assert terrain.dem is not None and terrain.dem_pixel_m is not None
     dem = np.asarray(terrain.dem, dtype=np.float64)
     shade = hillshade(dem, terrain.dem_pixel_m)
+    ax.set_facecolor("magenta")  # no-data pixels
     ax.imshow(shade, cmap="gray", vmin=0, vmax=1, extent=_extent(terrain), interpolation="bilinear")
     image = None
     if with_heights:
@@ -74,41 +75,46 @@ def _map(ax: Axes, values: Array, cmap: str, vmin: float, vmax: float):  # type:
 
 
 def preview_figure(terrain: Terrain, title: str = "") -> Figure:
-    """DEM (hillshade), slope, roughness, prior and truth side by side."""
-    panels = 5 if terrain.dem is not None else 4
+    """DEM (hillshade), slope, roughness, prior and truth side by side (the panels a terrain
+    has: a terrain without a DEM or hazard layers shows prior and truth only).
+    """
+    layers = [
+        (terrain.slope_deg, "slope under the pad (deg)", "degrees", 10.0),
+        (terrain.roughness_m, "roughness under the pad (m)", "metres", 0.3),
+    ]
+    hazards = [(v, name, unit, limit) for v, name, unit, limit in layers if v is not None]
+    has_dem = terrain.dem is not None and terrain.dem_pixel_m is not None
+    panels = int(has_dem) + len(hazards) + 2
     fig = Figure(figsize=(4.2 * panels, 4.9), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     axes = list(fig.subplots(1, panels))
-    if terrain.dem is not None and terrain.dem_pixel_m is not None:
+    if has_dem:
+        assert terrain.dem is not None and terrain.dem_pixel_m is not None
         ax = axes.pop(0)
         image = draw_dem(ax, terrain)
         rows, cols = terrain.dem.shape
         ax.set_title(f"DEM: {rows}x{cols} px of {terrain.dem_pixel_m:g} m (hillshade)", fontsize=10)
         if image is not None:
             fig.colorbar(image, ax=ax, fraction=0.046, pad=0.03, label="height (m)")
-    slope = terrain.slope_deg if terrain.slope_deg is not None else np.full(terrain.shape, np.nan)
-    rough = (
-        terrain.roughness_m if terrain.roughness_m is not None else np.full(terrain.shape, np.nan)
-    )
-    top = max(10.0, float(np.nanpercentile(slope, 99)) if np.isfinite(slope).any() else 10.0)
-    image = _map(axes[0], slope, "magma", 0.0, top)
-    axes[0].set_title("slope under the pad (deg)", fontsize=10)
-    fig.colorbar(image, ax=axes[0], fraction=0.046, pad=0.03, label="degrees")
-    rtop = max(0.3, float(np.nanpercentile(rough, 99)) if np.isfinite(rough).any() else 0.3)
-    image = _map(axes[1], rough, "magma", 0.0, rtop)
-    axes[1].set_title("roughness under the pad (m)", fontsize=10)
-    fig.colorbar(image, ax=axes[1], fraction=0.046, pad=0.03, label="metres")
+    for values, name, unit, limit in hazards:
+        ax = axes.pop(0)
+        finite = values[np.isfinite(values)]
+        top = max(limit, float(np.percentile(finite, 99))) if finite.size else limit
+        image = _map(ax, values, "magma", 0.0, top)
+        ax.set_title(name, fontsize=10)
+        fig.colorbar(image, ax=ax, fraction=0.046, pad=0.03, label=unit)
     for ax, values, name in (
-        (axes[2], terrain.prior, "prior (orbital view)"),
-        (axes[3], terrain.truth, "truth Y (lander view)"),
+        (axes[0], terrain.prior, "prior (orbital view)" if hazards else "prior"),
+        (axes[1], terrain.truth, "truth Y (lander view)" if hazards else "truth Y"),
     ):
         image = _map(ax, values, "RdYlGn", -10.0, 10.0)
         ax.set_title(name, fontsize=10)
-    fig.colorbar(image, ax=axes[2:], fraction=0.046, pad=0.03, label="landing value")
+    fig.colorbar(image, ax=axes, fraction=0.046, pad=0.03, label="landing value")
     sigma = terrain.sigma_noise if terrain.sigma_noise is not None else float("nan")
+    note = "; magenta = no data under the pad" if hazards else ""
     fig.suptitle(
         f"{title}{terrain.shape[0]}x{terrain.shape[1]} cells; refinement std "
-        f"σ_noise = {sigma:.2f}; magenta = no data",
+        f"σ_noise = {sigma:.2f}{note}",
         fontsize=11,
     )
     return fig

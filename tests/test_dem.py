@@ -359,3 +359,24 @@ def test_bad_dem_options_are_one_line(tmp_path, capsys, extra, words):
     code, _, err = run(capsys, "terrain", "--dem", tif, "--out", out, "--seed", 1, *extra)
     assert code == 2 and err.count("\n") == 1 and words in err
     assert not out.exists()
+
+
+def test_box_rock_on_a_tilted_plane_shows_in_every_pad_that_covers_it():
+    pixel, cell, pad, h = 0.2, 4.0, 6.0, 0.5
+    dem = plane((200, 200), pixel, 6.0, 120.0)
+    dem[98:101, 118:121] += h  # 3 x 3 px straddling the corner region of cells (4..5, 5..6)
+    hazard = assess(dem, pixel, cell, pad)
+    centres = (np.arange(10) + 0.5) * cell
+    ry, rx = (np.arange(98, 101) + 0.5) * pixel, (np.arange(118, 121) + 0.5) * pixel
+    covers = np.zeros((10, 10), dtype=bool)
+    for i in range(10):
+        for j in range(10):
+            d2 = (ry[:, None] - centres[i]) ** 2 + (rx[None, :] - centres[j]) ** 2
+            covers[i, j] = bool((d2 <= (pad / 2) ** 2).any())
+    assert covers.sum() >= 2
+    n_pad = int((((np.indices((30, 30)) - 14.5) * pixel) ** 2).sum(axis=0).__le__(9).sum())
+    # The fitted plane rises under the rock by at most 5 h n/N (its share, tilt included).
+    worth = 5 * h * 9 / n_pad
+    assert np.all(np.abs(hazard.roughness_m[covers] - h) <= worth)
+    assert np.all(hazard.roughness_m[~covers] <= 1e-9)
+    assert np.all(np.abs(hazard.slope_deg[~covers] - 6.0) <= 0.01)

@@ -24,6 +24,12 @@ from touchdown.sweep import episode_rows
 from touchdown.terrain import Terrain, load_terrain, make_terrain, save_terrain
 
 SMALL = Params(rows=8, cols=8, z0=8, z_upd=6)
+# The tests write rasters without a geotransform on purpose; rasterio's own deprecation of
+# Affine "*" is not ours.
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::rasterio.errors.NotGeoreferencedWarning"),
+    pytest.mark.filterwarnings("ignore::PendingDeprecationWarning"),
+]
 
 
 def plane(shape, pixel, slope_deg, azimuth_deg):

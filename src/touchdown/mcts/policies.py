@@ -15,6 +15,7 @@ from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
 from touchdown.scores import cvar_coefficient, evar_coefficient, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
+from touchdown.sensors import measurement_variance
 from touchdown.terrain import Terrain
 
 Array = NDArray[np.float64]
@@ -29,6 +30,9 @@ SCORE_KINDS: dict[str, int] = {
     "entropic-mean": search.KIND_ENTROPIC_MEAN,
     "entropic-min": search.KIND_ENTROPIC_MIN,
 }
+
+#: Sensors whose looks the sampling searches simulate in compiled form (§10, §11).
+COMPILED_SENSORS: tuple[str, ...] = ("designed", "gaussian")
 
 #: The frozen-belief variants and the §4 score each searches on.
 FROZEN_SCORES: dict[str, str] = {"mean": "mean", "cvar": "cvar", "entropic-max": "entropic-max"}
@@ -106,7 +110,10 @@ class MCTSPolicy:
     (σ_ref of entropic-max fixed on the root's reachable set) as rollout target and landing
     value; ``oracle`` uses Y for both; ``blackbox`` senses its simulated belief with the true
     refinement (§3) after every simulated step, rolls out greedily on ``settings.rollout_score``
-    of that belief and values a landing by Y. ``last_result`` holds the last root statistics.
+    of that belief and values a landing by Y; ``belief`` (§11) does the same on a world drawn
+    per iteration from the decision's belief and never reads Y. Under the ``gaussian`` sensor
+    the simulated looks of ``blackbox`` and ``belief`` are noisy measurements with fresh
+    simulated noise. ``last_result`` holds the last root statistics.
     """
 
     def __init__(
@@ -123,23 +130,39 @@ class MCTSPolicy:
         self.settings = MCTSSettings() if settings is None else settings
         self.last_target: int | None = None
         self.last_result: SearchResult | None = None
-        if variant in ("oracle", "blackbox"):
+        self._rng = np.random.default_rng(self.settings.seed)
+        #: The key of the last search's draws (§11), 0 when it drew nothing.
+        self.last_key = 0
+        if variant in ("oracle", "blackbox", "belief"):
             if terrain is None:
-                raise TouchdownError(f"mcts-{variant} needs the true terrain")
+                raise TouchdownError(f"mcts-{variant} needs the terrain")
             self._prior = np.ascontiguousarray(terrain.prior, dtype=np.float64).ravel()
-            self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64).ravel()
-            self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
-        if variant == "blackbox":
+            if variant == "belief":  # the public prior only: Y and Δ are never read
+                self._refinement = np.zeros_like(self._prior)
+                self._truth = np.zeros_like(self._prior)
+            else:
+                self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64)
+                self._refinement = self._refinement.ravel()
+                self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
+        if variant in ("blackbox", "belief"):
             self._setup_blackbox()
 
     def _setup_blackbox(self) -> None:
         name = self.settings.rollout_score
         if name not in SCORE_KINDS:
             raise TouchdownError(
-                f"mcts-blackbox cannot roll out on score {name!r}: compiled scores are "
+                f"mcts-{self.variant} cannot roll out on score {name!r}: compiled scores are "
                 f"{', '.join(SCORE_KINDS)}"
             )
         p = self.params
+        if p.sensor not in COMPILED_SENSORS:
+            raise TouchdownError(
+                f"mcts-{self.variant} simulates the sensors {', '.join(COMPILED_SENSORS)} in "
+                f"compiled form, not {p.sensor!r}"
+            )
+        self._sampled = self.variant == "belief"
+        self._gaussian = p.sensor == "gaussian"
+        self._variance = measurement_variance(p) if self._gaussian else np.full(p.z0 + 1, np.inf)
         self._kind = SCORE_KINDS[name]
         if name == "cvar":
             self._coef = cvar_coefficient(p.alpha)
@@ -163,6 +186,8 @@ class MCTSPolicy:
         footprint sensed at a simulated altitude alt < z ends at σ = σ_new(alt) exactly (σ0 is
         nowhere below σ_new(alt) and σ_new does not rise as alt falls; the mean ignores σ).
         """
+        if self._gaussian:
+            return False  # the lazy belief assumes the designed looks
         if self._kind not in (search.KIND_MEAN, search.KIND_LINEAR, search.KIND_ENTROPIC_CELL):
             return False
         if self._fb_idx.shape[0] != (self.params.z0 + 1) * rows * cols:
@@ -179,7 +204,7 @@ class MCTSPolicy:
         root = cell[0] * cols + cell[1]
         s = self.settings
         args = (s.iterations, s.exploration_constant, p.c_move, p.travel_weight)
-        if self.variant == "blackbox":
+        if self.variant in ("blackbox", "belief"):
             if z > p.z0:
                 raise ValueError(f"altitude {z} above z0 = {p.z0}")
             mu = np.ascontiguousarray(belief.mu, dtype=np.float64).ravel()
@@ -187,19 +212,25 @@ class MCTSPolicy:
             pristine = bool(np.array_equal(mu, self._prior)) and bool(
                 np.all(sigma <= p.sigma_noise)
             )
-            skip = (self._weight == 0.0) & pristine
+            if self._gaussian:
+                skip = np.isinf(self._variance)
+            else:
+                skip = (self._weight == 0.0) & pristine
             common = (mu, sigma, self._prior, self._refinement, self._truth, rows, cols, root, z)
             score_args = (self._kind, self._coef, 0.5 * p.beta)
             footprints = (self._off_ptr, self._off_di, self._off_dj)
+            key = int(self._rng.integers(0, 2**62)) if self._sampled or self._gaussian else 0
+            world = search._World(self._sampled, self._gaussian, key, self._variance)
+            self.last_key = key
             if self._lazy_belief(sigma, z, rows, cols):
                 action, q, n = search.search_blackbox_local(
                     *common, *args, *score_args, *footprints, *self._spans,
-                    self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val,
+                    self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val, world,
                 )  # fmt: skip
             else:
                 action, q, n = search.search_blackbox(
                     *common, *args, *score_args, *footprints,
-                    self._weight, self._sigma_new, skip,
+                    self._weight, self._sigma_new, skip, world,
                 )  # fmt: skip
         else:
             if self.variant == "oracle":
@@ -231,6 +262,8 @@ class _SpecLike(Protocol):
     def exploration_constant(self) -> float | None: ...
     @property
     def score(self) -> str | None: ...
+    @property
+    def policy_seed(self) -> int | None: ...
 
 
 def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
@@ -244,6 +277,7 @@ def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
             else spec.exploration_constant
         ),
         rollout_score=defaults.rollout_score if spec.score is None else spec.score,
+        seed=defaults.seed if spec.policy_seed is None else spec.policy_seed,
     )
 
 

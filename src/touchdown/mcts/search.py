@@ -34,6 +34,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from touchdown.mcts.rng import NORMAL_TABLE, normal_at
+
+#: The largest draw of :func:`touchdown.mcts.rng.normal_at`, for bounds.
+NORMAL_MAX = float(NORMAL_TABLE.max())
+
 # Action displacements in SPEC §1 order: up, down, left, right, none.
 _DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
 _DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
@@ -614,6 +619,102 @@ def _undo(mu: np.ndarray, sigma: np.ndarray, edits: _Edits, n_log: int) -> None:
         sigma[idx] = edits.log_sigma[k]
 
 
+class _World(NamedTuple):
+    """The world a blackbox-style search simulates its looks on (arguments of
+    :func:`search_blackbox`). With neither flag the search is the original ``mcts-blackbox``
+    of §6.
+
+    Attributes:
+        sampled: Draw a world Ỹ(c) ~ N(μ0(c), σ0(c)²) per iteration from the decision's
+            belief (``mcts-belief``, §11) instead of reading the true Y.
+        gaussian: Looks are the noisy measurements of the ``gaussian`` sensor (§10) with fresh
+            simulated noise; otherwise the designed update of §3.
+        key: The decision's key into :func:`touchdown.mcts.rng.normal_at`.
+        variance: ``[z + 1]`` measurement variance s(alt)² of the gaussian sensor (inf: no
+            information).
+
+    """
+
+    sampled: bool
+    gaussian: bool
+    key: int
+    variance: np.ndarray
+
+
+@njit(cache=True)
+def _world_value(
+    world: _World, truth: np.ndarray, mu0: np.ndarray, sigma0: np.ndarray, idx: int, it: int
+) -> float:
+    """Y(idx) of the iteration's world: the truth, or the draw μ0 + σ0·N of iteration ``it``."""
+    if world.sampled:
+        return mu0[idx] + sigma0[idx] * normal_at(world.key, it, idx, 0)
+    return truth[idx]
+
+
+@njit(cache=True)
+def _look(
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    sensor: _Sensor,
+    world: _World,
+    truth: np.ndarray,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    edits: _Edits,
+    n_log: int,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+) -> int:
+    """A simulated look at (cell, alt) on the iteration's world, logged as :func:`_sense` logs.
+
+    Designed (§3) on a drawn world: μ ← prior + w·(Ỹ − prior), σ ← min(σ, σ_new). Gaussian
+    (§10): o = Ỹ + s·ε with ε drawn fresh for (iteration, cell, alt), then the Kalman update
+    in the floating-point order of :class:`touchdown.sensors.GaussianSensor`.
+    """
+    if not world.sampled and not world.gaussian:
+        return _sense(mu, sigma, sensor, edits, n_log, cell, alt, rows, cols)
+    if sensor.skip[alt]:
+        return n_log
+    it = edits.counter[1]
+    ci = cell // cols
+    cj = cell % cols
+    w = sensor.weight[alt]
+    s_new = sensor.sigma_new[alt]
+    s2 = world.variance[alt]
+    sd = np.sqrt(s2)
+    counter = edits.counter
+    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
+        i = ci + sensor.off_di[k]
+        j = cj + sensor.off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        idx = i * cols + j
+        y = _world_value(world, truth, mu0, sigma0, idx, it)
+        if world.gaussian:
+            obs = y + sd * normal_at(world.key, it, idx, 1 + alt)
+            var = sigma[idx] * sigma[idx]
+            gain = var / (var + s2)
+            m = mu[idx] + gain * (obs - mu[idx])
+            s = np.sqrt(var * (1.0 - gain))
+        else:
+            m = sensor.prior[idx] + w * (y - sensor.prior[idx])
+            s = min(sigma[idx], s_new)
+        if m != mu[idx] or s != sigma[idx]:
+            if edits.stamp[idx] != counter[1]:
+                edits.stamp[idx] = counter[1]
+                edits.changed[counter[0]] = idx
+                counter[0] += 1
+            edits.log_idx[n_log] = idx
+            edits.log_mu[n_log] = mu[idx]
+            edits.log_sigma[n_log] = sigma[idx]
+            n_log += 1
+            mu[idx] = m
+            sigma[idx] = s
+    return n_log
+
+
 @njit(cache=True)
 def _footprint_target(
     kind: int,
@@ -725,8 +826,14 @@ def search_blackbox(
     weight: np.ndarray,
     sigma_new: np.ndarray,
     skip: np.ndarray,
+    world: _World,
 ) -> tuple[int, np.ndarray, np.ndarray]:
-    """UCT whose simulated belief is sensed with the true refinement; returns (action, Q, N).
+    """UCT whose simulated belief is sensed on a simulated world; returns (action, Q, N).
+
+    The world (``world``, :class:`_World`) is the truth under the designed update for
+    ``mcts-blackbox`` (§6), the truth with noisy looks under the gaussian sensor, or a world
+    drawn per iteration from the decision's belief for ``mcts-belief`` (§11); a landing is
+    valued by that world's Y.
 
     Args:
         mu0: ``[rows * cols]`` belief mean of the decision (already sensed at the root).
@@ -752,11 +859,15 @@ def search_blackbox(
         sigma_new: ``[z + 1]`` σ_noise·(1 − w(altitude)).
         skip: ``[z + 1]`` bool, altitudes whose sensing is a no-op and is skipped: w = 0
             while the root belief is still the prior with σ ≤ σ_noise (altitudes only fall
-            along a path, so such a sensing writes μ = prior and leaves σ as it is).
+            along a path, so such a sensing writes μ = prior and leaves σ as it is), or no
+            information (gaussian).
+        world: What the looks and the landing value read (:class:`_World`).
 
-    A rollout that starts while the simulated belief is still the root belief (nothing
-    changed in the iteration so far, e.g. every step above z_upd) is a deterministic function
-    of its (cell, alt): its landing cell and lateral moves are memoised for the search.
+    On the true world under the designed update, a rollout that starts while the simulated
+    belief is still the root belief (nothing changed in the iteration so far, e.g. every step
+    above z_upd) is a deterministic function of its (cell, alt): its landing cell and lateral
+    moves are memoised for the search. On other worlds the looks differ between iterations and
+    nothing is memoised.
 
     """
     tree = _new_tree(iterations, z, root)
@@ -778,6 +889,7 @@ def search_blackbox(
     local = kind < KIND_ENTROPIC_MAX
     root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
     memo = _new_memo(z, n_cells)
+    memoise = not world.sampled and not world.gaussian
     for it in range(iterations):
         node = 0
         depth = 0
@@ -796,15 +908,16 @@ def search_blackbox(
             expanded = nxt < 0
             node = _expand(tree, node, a, rows, cols) if expanded else nxt
             if tree.alt[node] > 0:
-                n_log = _sense(
-                    mu, sigma, sensor, edits, n_log, tree.cell[node], tree.alt[node], rows, cols
-                )
+                n_log = _look(
+                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, n_log, tree.cell[node],
+                    tree.alt[node], rows, cols,
+                )  # fmt: skip
             if expanded:
                 break
         cell = tree.cell[node]
         alt = tree.alt[node]
         n_pre = 0
-        if alt > 0 and n_log == 0:
+        if memoise and alt > 0 and n_log == 0:
             cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             if local:
@@ -825,8 +938,11 @@ def search_blackbox(
                 first = n_log
                 if local:
                     before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
-                n_log = _sense(mu, sigma, sensor, edits, n_log, cell, alt, rows, cols)
-                if n_log == 0:
+                n_log = _look(
+                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, n_log, cell, alt, rows,
+                    cols,
+                )  # fmt: skip
+                if memoise and n_log == 0:
                     # still the root belief: this state's rollout is a function of (cell, alt)
                     n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                 if local:
@@ -846,7 +962,8 @@ def search_blackbox(
                         kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta
                     )
         _memorise(memo, n_pre, cell, lateral)
-        _backpropagate(tree, depth, truth[cell] - c_move * lateral)
+        value = _world_value(world, truth, mu0, sigma0, cell, it)
+        _backpropagate(tree, depth, value - c_move * lateral)
         _undo(mu, sigma, edits, n_log)
     return _root_result(tree)
 
@@ -861,17 +978,26 @@ def _tagged_score(
     sensor: _Sensor,
     coef: float,
     half_beta: float,
+    world: _World,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    it: int,
 ) -> float:
     """Score of a cell on the lazily sensed belief of :func:`search_blackbox_local`.
 
     ``tag[idx] = base + alt`` when the cell's last sensing in this iteration was at ``alt``:
     it then holds μ = prior + w(alt)·Δ and σ = σ_new(alt) (the same floating-point
-    expressions as :func:`_sense`); any older tag means the root belief's score.
+    expressions as :func:`_sense` and :func:`_look`; Δ = Ỹ − prior on a drawn world); any
+    older tag means the root belief's score.
     """
     t = tag[idx]
     if t > base:
         a = t - base
-        m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
+        if world.sampled:
+            y = mu0[idx] + sigma0[idx] * normal_at(world.key, it, idx, 0)
+            m = sensor.prior[idx] + sensor.weight[a] * (y - sensor.prior[idx])
+        else:
+            m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
         return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
     return root_score[idx]
 
@@ -919,6 +1045,10 @@ def _tagged_target(
     sensor: _Sensor,
     order: np.ndarray,
     bound: float,
+    world: _World,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    it: int,
 ) -> int:
     """First row-major argmax over R(cell, alt) of ρ − λ·d on the lazily sensed belief (§5).
 
@@ -944,7 +1074,9 @@ def _tagged_target(
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
+        s = _tagged_score(
+            kind, idx, tag, base, root_score, sensor, coef, half_beta, world, mu0, sigma0, it
+        )
         v = s - lam * float(d)
         if v > best or (v == best and idx < target):
             best = v
@@ -959,12 +1091,65 @@ def _tagged_target(
         row = i * cols
         for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
             idx = row + j
-            s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
+            s = _tagged_score(
+                kind, idx, tag, base, root_score, sensor, coef, half_beta, world, mu0, sigma0, it
+            )
             v = s - lam * float(di + abs(j - cj))
             if v > best:
                 best = v
                 target = idx
     return target
+
+
+@njit(cache=True)
+def _footprint_scan(
+    kind: int,
+    sensor: _Sensor,
+    world: _World,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    it: int,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    bound: bool,
+) -> tuple[int, float]:
+    """(first row-major argmax, its objective) over F(cell, alt) ∩ R(cell, alt) of ρ − λ·d
+    just after a look at (cell, alt) on iteration ``it``'s drawn world, where every footprint
+    cell holds μ = prior + w(alt)·(Ỹ − prior), σ = σ_new(alt).
+
+    With ``bound`` the draw is replaced by its largest value μ0 + σ0·max N, which gives an
+    upper bound of every iteration's objective there (w ≥ 0 and the score rises with μ).
+    """
+    ci = cell // cols
+    cj = cell % cols
+    w = sensor.weight[alt]
+    s = sensor.sigma_new[alt]
+    best = -np.inf
+    target = cell
+    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
+        i = ci + sensor.off_di[k]
+        j = cj + sensor.off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        d = abs(sensor.off_di[k]) + abs(sensor.off_dj[k])
+        if d > alt:
+            continue
+        idx = i * cols + j
+        if bound:
+            y = mu0[idx] + sigma0[idx] * NORMAL_MAX
+        else:
+            y = mu0[idx] + sigma0[idx] * normal_at(world.key, it, idx, 0)
+        m = sensor.prior[idx] + w * (y - sensor.prior[idx])
+        v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
+        if v > best:
+            best = v
+            target = idx
+    return target, best
 
 
 @njit(cache=True)
@@ -997,9 +1182,12 @@ def search_blackbox_local(
     skip: np.ndarray,
     fb_idx: np.ndarray,
     fb_val: np.ndarray,
+    world: _World,
 ) -> tuple[int, np.ndarray, np.ndarray]:
     """:func:`search_blackbox` for a cell-local score (mean, CVaR, EVaR, entropic-cell), the
-    same search with a lazily sensed belief; returns (action, Q, N).
+    same search with a lazily sensed belief; returns (action, Q, N). The world is the truth
+    (``mcts-blackbox``) or drawn per iteration from the root belief (``mcts-belief``, §11),
+    with designed looks (§3) in both.
 
     Valid when every simulated sensing leaves its footprint at exactly μ = prior + w(alt)·Δ,
     σ = σ_new(alt): always for μ; for σ when σ0 ≥ σ_new(alt) at every simulated altitude
@@ -1013,8 +1201,13 @@ def search_blackbox_local(
     of the old one and the footprint's best cell, cached per (cell, alt) in ``fb_idx`` /
     ``fb_val`` across decisions (:func:`_footprint_best`); otherwise it is searched by
     :func:`_tagged_target`. Rollouts that start on the root belief are memoised per
-    (cell, alt) as in :func:`search_blackbox`. Other arguments as there.
+    (cell, alt) as in :func:`search_blackbox`. On a drawn world the footprint's best cell
+    differs between iterations: it is scanned (:func:`_footprint_scan`) only where an upper
+    bound of it, cached per (cell, alt) for the search, reaches the target's objective;
+    nothing is memoised, and the bounds of :func:`_tagged_target` use the largest draw.
+    Other arguments as there.
     """
+    sampled = world.sampled
     tree = _new_tree(iterations, z, root)
     sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     n_cells = rows * cols
@@ -1029,13 +1222,20 @@ def search_blackbox_local(
             w = weight[a]
             s_a = sigma_new[a]
             for idx in range(n_cells):
-                m = prior[idx] + w * refinement[idx]
+                if sampled:
+                    y = mu0[idx] + sigma0[idx] * NORMAL_MAX
+                    m = prior[idx] + w * (y - prior[idx])
+                else:
+                    m = prior[idx] + w * refinement[idx]
                 top = max(top, _cell_score(kind, m, s_a, coef, half_beta, 0.0) - root_score[idx])
             top = top + 1e-9 * (1.0 + top)
         rise[a] = top
     stride = z + 1
     tag = np.zeros(n_cells, dtype=np.int64)
     memo = _new_memo(z, n_cells)
+    if sampled:  # footprint bounds of this root belief, per (cell, alt), filled lazily
+        ub_done = np.zeros((z + 1) * n_cells, dtype=np.bool_)
+        ub_val = np.empty((z + 1) * n_cells, dtype=np.float64)
     for it in range(iterations):
         base = it * stride
         node = 0
@@ -1064,12 +1264,12 @@ def search_blackbox_local(
         cell = tree.cell[node]
         alt = tree.alt[node]
         n_pre = 0
-        if alt > 0 and not dirty:
+        if alt > 0 and not dirty and not sampled:
             cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             target = _tagged_target(
                 kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, sensor,
-                order, rise[alt],
+                order, rise[alt], world, mu0, sigma0, it,
             )  # fmt: skip
             while alt > 0:
                 cell, moved = _greedy_step(cell, target, rows, cols)
@@ -1078,17 +1278,42 @@ def search_blackbox_local(
                 if alt == 0:
                     break
                 if skip[alt]:
-                    if not dirty:
+                    if not dirty and not sampled:
                         # still the root belief: this state's rollout is a function of (cell, alt)
                         n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                     continue  # nothing changes: the target stays the argmax (as when frozen)
-                before = _tagged_score(kind, target, tag, base, root_score, sensor, coef, half_beta)
+                before = _tagged_score(
+                    kind, target, tag, base, root_score, sensor, coef, half_beta, world, mu0,
+                    sigma0, it,
+                )  # fmt: skip
                 _tag_footprint(
                     tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
                 )
                 dirty = True
-                after = _tagged_score(kind, target, tag, base, root_score, sensor, coef, half_beta)
-                if after >= before:
+                after = _tagged_score(
+                    kind, target, tag, base, root_score, sensor, coef, half_beta, world, mu0,
+                    sigma0, it,
+                )  # fmt: skip
+                if after >= before and sampled:
+                    # only footprint cells can overtake the target; scan them where they may
+                    ci = cell // cols
+                    cj = cell % cols
+                    tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
+                    key = alt * n_cells + cell
+                    if not ub_done[key]:
+                        ub_val[key] = _footprint_scan(
+                            kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
+                            coef, half_beta, True,
+                        )[1]  # fmt: skip
+                        ub_done[key] = True
+                    if ub_val[key] >= tv:
+                        fi, fv = _footprint_scan(
+                            kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
+                            coef, half_beta, False,
+                        )  # fmt: skip
+                        if fv > tv or (fv == tv and fi < target):
+                            target = fi
+                elif after >= before:
                     # only footprint cells can overtake the target (see _footprint_target)
                     fk = _footprint_best(
                         kind, sensor, cell, alt, rows, cols, lam, coef, half_beta, fb_idx, fb_val
@@ -1103,8 +1328,9 @@ def search_blackbox_local(
                 else:
                     target = _tagged_target(
                         kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
-                        sensor, order, rise[alt],
+                        sensor, order, rise[alt], world, mu0, sigma0, it,
                     )  # fmt: skip
         _memorise(memo, n_pre, cell, lateral)
-        _backpropagate(tree, depth, truth[cell] - c_move * lateral)
+        value = _world_value(world, truth, mu0, sigma0, cell, it)
+        _backpropagate(tree, depth, value - c_move * lateral)
     return _root_result(tree)

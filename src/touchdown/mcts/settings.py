@@ -7,8 +7,9 @@ from dataclasses import dataclass
 from touchdown.errors import TouchdownError
 from touchdown.scores import SCORES
 
-#: The five MCTS variants of SPEC §6, by their suffix after ``mcts-``.
-VARIANTS: tuple[str, ...] = ("mean", "cvar", "entropic-max", "oracle", "blackbox")
+#: The five MCTS variants of SPEC §6 and the belief-sampling one of §11, by their suffix
+#: after ``mcts-``.
+VARIANTS: tuple[str, ...] = ("mean", "cvar", "entropic-max", "oracle", "blackbox", "belief")
 
 
 @dataclass(frozen=True)
@@ -19,20 +20,24 @@ class MCTSSettings:
     node per iteration and finishes the iteration with a greedy rollout (§5). Untried actions
     are tried first, in action order; otherwise the action maximising
     Q(s, a) + c·√(ln N(s) / N(s, a)) is taken, N(s) = Σ_a N(s, a), ties in action order. The
-    root action is the highest mean Q, ties in action order. The search is deterministic and
-    draws no random numbers.
+    root action is the highest mean Q, ties in action order. The searches of §6 under the
+    designed sensor draw no random numbers; ``mcts-belief`` (§11) and looks of a noisy sensor
+    draw from the policy's own stream, seeded by ``seed``.
 
     Attributes:
         iterations: UCT iterations (simulations) per decision; the paper uses 700.
         exploration_constant: UCT exploration constant c (value units); the paper uses 3.0.
-        rollout_score: Score name (§4) of the greedy rollouts of ``mcts-blackbox``, read on
-            the simulated belief; the other variants roll out on their own score.
+        rollout_score: Score name (§4) of the greedy rollouts of ``mcts-blackbox`` and
+            ``mcts-belief``, read on the simulated belief; the other variants roll out on
+            their own score.
+        seed: Seed of the policy's own random stream (§11).
 
     """
 
     iterations: int = 700
     exploration_constant: float = 3.0
     rollout_score: str = "mean"
+    seed: int = 0
 
     def __post_init__(self) -> None:
         if self.iterations < 1:

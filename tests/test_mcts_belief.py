@@ -24,8 +24,9 @@ def sensed_belief(terrain, params, cell, down_to):
 
 
 def test_counter_normals_compiled_equal_plain_and_are_normal():
-    draws = [normal_at(99, it, idx, tag) for it in range(30) for idx in range(30) for tag in (0, 3)]
-    plain = [normal_at_plain(99, it, idx, tag) for it in range(30) for idx in range(30) for tag in (0, 3)]
+    counters = [(it, idx, tag) for it in range(30) for idx in range(30) for tag in (0, 3)]
+    draws = [normal_at(99, *c) for c in counters]
+    plain = [normal_at_plain(99, *c) for c in counters]
     assert draws == plain
     assert abs(np.mean(draws)) < 0.1 and abs(np.std(draws) - 1) < 0.05
     assert NORMAL_TABLE.var() == pytest.approx(1.0, abs=1e-4)

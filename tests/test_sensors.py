@@ -262,5 +262,6 @@ def test_gaussian_z_scores_are_normal_on_one_band():
         for z in range(p.z0, 3, -1):
             sensor_for(p).sense(b, t, (7, 7), z)
         partly = (b.sigma > 0) & (b.sigma < p.sigma_noise)
-        zs.append(((t.truth - b.mu) / np.where(partly, b.sigma, 1))[partly & (np.arange(15) % 3 == 0)])
+        thinned = partly & (np.arange(15) % 3 == 0)  # every third column: fewer shared looks
+        zs.append(((t.truth - b.mu) / np.where(partly, b.sigma, 1))[thinned])
     assert stats.kstest(np.concatenate(zs), "norm").pvalue > 1e-3

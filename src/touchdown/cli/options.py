@@ -29,6 +29,7 @@ PROBLEM_FIELDS: dict[str, str] = {
     "lambda_travel": "lambda_travel",
     "lambda_explore": "lambda_explore",
     "start": "start",
+    "sensor": "sensor",
 }
 
 
@@ -88,6 +89,10 @@ def problem_options(fn: F) -> F:
             metavar="I J",
             help="Starting cell, 0-based [grid centre].",
         ),
+        click.option(
+            "--sensor",
+            help=f"Sensor model of a look: designed or gaussian (SPEC §10) [{defaults.sensor}].",
+        ),
     ]
     for opt in reversed(opts):
         fn = opt(fn)
@@ -112,7 +117,12 @@ def policy_options(fn: F) -> F:
             type=click.FloatRange(min=0),
             help="MCTS UCT exploration constant [3.0].",
         ),
-        click.option("--score", help="Rollout score of mcts-blackbox [mean]."),
+        click.option("--score", help="Rollout score of mcts-blackbox and mcts-belief [mean]."),
+        click.option(
+            "--policy-seed",
+            type=int,
+            help="Seed of the policy's own random stream (mcts-belief, mcts-blackbox) [0].",
+        ),
     ]
     for opt in reversed(opts):
         fn = opt(fn)
@@ -135,7 +145,7 @@ def pop_policy(kwargs: dict[str, Any]) -> PolicySpec:
     explore = kwargs.pop("explore", False)
     settings = {
         key: kwargs.pop(key, None)
-        for key in ("alpha", "iterations", "exploration_constant", "score")
+        for key in ("alpha", "iterations", "exploration_constant", "score", "policy_seed")
     }
     spec = PolicySpec.parse(name)
     given = {key: value for key, value in settings.items() if value is not None}

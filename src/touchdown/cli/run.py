@@ -72,6 +72,8 @@ def terrain(seed: int, grid: int, out: str, prior: str, refinement: str, **kwarg
             refinement=drawn.refinement,
             start=params.start if "start" in explicit else None,
             sigma_noise=params.sigma_noise,
+            seed=seed,
+            grid=grid,
         ),
         out,
     )

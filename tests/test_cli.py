@@ -159,11 +159,11 @@ def _bad_cases(tmp_path, terrain_file):
         ),
         "mcts setting on a one-step policy": (
             ["episode", "--terrain", terrain_file, "--policy", "mean", "--iterations", 5],
-            "--iterations",
+            "iterations does not apply to policy 'mean'",
         ),
         "rollout score on a non-blackbox policy": (
             ["episode", "--terrain", terrain_file, "--policy", "mcts-mean", "--score", "cvar"],
-            "--score",
+            "score does not apply to policy 'mcts-mean'",
         ),
         "negative seed": (["terrain", "--seed", -1, "--out", tmp_path / "n.npz"], "--seed"),
         "compare figure of unknown type": (
@@ -244,3 +244,105 @@ def test_installed_script_bad_input(tmp_path):
     assert len(done.stderr.strip().splitlines()) == 1
     assert "absent.npz" in done.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def _policy_refusals(terrain_file):
+    episode = ["episode", "--terrain", terrain_file]
+    return {
+        "option contradicts the spec": (
+            [*episode, "--policy", "cvar:alpha=0.25", "--alpha", 0.5],
+            "--alpha 0.5 contradicts alpha=0.25",
+        ),
+        "alpha on mean": (
+            [*episode, "--policy", "mean", "--alpha", 0.5],
+            "alpha does not apply to policy 'mean'",
+        ),
+        "alpha on an exploratory entropic planner": (
+            [*episode, "--policy", "entropic-max:explore", "--alpha", 0.5],
+            "alpha does not apply to policy 'entropic-max'",
+        ),
+        "alpha in the spec of mcts-mean": (
+            [*episode, "--policy", "mcts-mean:alpha=0.3"],
+            "alpha does not apply to policy 'mcts-mean'",
+        ),
+        "iterations on mean": (
+            [*episode, "--policy", "mean", "--iterations", 5],
+            "iterations does not apply to policy 'mean'",
+        ),
+        "exploration constant on cvar": (
+            [*episode, "--policy", "cvar", "--exploration-constant", 1],
+            "exploration-constant does not apply to policy 'cvar'",
+        ),
+        "explore on an MCTS policy": (
+            [*episode, "--policy", "mcts-oracle", "--explore"],
+            "explore does not apply to policy 'mcts-oracle'",
+        ),
+        "misspelt policy": ([*episode, "--policy", "entropic-mux"], "did you mean 'entropic-max'"),
+        "misspelt policy in compare": (
+            ["compare", "--grids", 1, "--policies", "heuristcs"],
+            "did you mean 'heuristics'",
+        ),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "option contradicts the spec",
+        "alpha on mean",
+        "alpha on an exploratory entropic planner",
+        "alpha in the spec of mcts-mean",
+        "iterations on mean",
+        "exploration constant on cvar",
+        "explore on an MCTS policy",
+        "misspelt policy",
+        "misspelt policy in compare",
+    ],
+)
+def test_policy_option_refusals_are_one_line_exit_2(capsys, terrain_file, case):
+    args, words = _policy_refusals(terrain_file)[case]
+    code, out, err = run(capsys, *args)
+    assert code == 2 and out == ""
+    lines = err.strip("\n").split("\n")
+    assert len(lines) == 1 and lines[0].startswith("touchdown: error: "), err
+    assert words in lines[0]
+
+
+def test_alpha_applies_where_a_score_reads_it(capsys, terrain_file):
+    assert episode_json(capsys, terrain_file, "--policy", "cvar:alpha=0.25", "--alpha", 0.25)
+    rec = episode_json(capsys, terrain_file, "--policy", "evar", "--alpha", 0.3)
+    assert rec["policy"] == "evar:alpha=0.3"
+    rec = episode_json(
+        capsys, terrain_file, "--policy", "mcts-blackbox:score=cvar", "--alpha", 0.3,
+        "--iterations", 3,
+    )
+    assert "alpha=0.3" in rec["policy"]
+
+
+def test_policies_lists_aliases_and_unknown_policy_names_them(capsys, terrain_file):
+    from touchdown.policies import POLICY_ALIASES
+
+    code, out, _ = run(capsys, "policies")
+    assert code == 0
+    listed = {line.split()[0] for line in out.splitlines() if line.strip()}
+    assert set(POLICY_ALIASES) <= listed and "heuristics" in listed
+    code, _, err = run(capsys, "episode", "--terrain", terrain_file, "--policy", "nope")
+    assert code == 2 and "aliases: heuristics" in err
+
+
+def test_compare_expands_an_alias(capsys):
+    code, out, err = run(capsys, "compare", "--grids", 1, "--policies", "heuristics", *SMALL)
+    assert code == 0, err
+    assert sum(1 for line in out.splitlines() if " expl " in f"{line} ") == 4
+
+
+def test_terrain_repr_is_short_and_says_what_matters():
+    from touchdown.terrain import make_terrain
+
+    params = Params(rows=40, cols=50)
+    t = make_terrain(params, 3, 2)
+    text = repr(t)
+    assert "\n" not in text and len(text) < 200
+    assert "shape=(40, 50)" in text
+    assert f"{t.truth.min():.3g}" in text and f"{t.truth.max():.3g}" in text
+    assert "start=" in text and "sigma_noise=" in text

@@ -8,7 +8,8 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import difflib
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -43,9 +44,7 @@ class PolicySpec:
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
-            raise TouchdownError(
-                f"unknown policy {self.name!r} (known: {', '.join(policy_names())})"
-            )
+            raise TouchdownError(unknown_policy_message(self.name))
         if self.alpha is not None and not 0 < self.alpha < 1:
             raise TouchdownError(f"alpha must be in (0, 1), got {self.alpha}")
         if self.iterations is not None and self.iterations < 1:
@@ -55,23 +54,19 @@ class PolicySpec:
                 f"exploration constant must be >= 0, got {self.exploration_constant}"
             )
         if self.score is not None and self.score not in SCORES:
-            raise TouchdownError(f"unknown score {self.score!r} (known: {', '.join(SCORES)})")
+            raise TouchdownError(
+                f"unknown score {self.score!r}{did_you_mean(self.score, SCORES)} "
+                f"(known: {', '.join(SCORES)})"
+            )
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
-        is_mcts = self.name.startswith("mcts-")
-        if not is_mcts and (self.iterations is not None or self.exploration_constant is not None):
-            raise TouchdownError(
-                f"--iterations and --exploration-constant apply to mcts-* policies, "
-                f"not {self.name!r}"
-            )
-        if self.score is not None and self.name != "mcts-blackbox":
-            raise TouchdownError(f"--score applies to mcts-blackbox, not {self.name!r}")
-        if self.lambda_explore is not None and not self.explore:
-            raise TouchdownError(
-                f"lambda_explore applies to exploratory planners ({self.name}:explore)"
-            )
-        if self.explore and self.name not in SCORES:
-            raise TouchdownError(f"--explore applies to one-step planners, not {self.name!r}")
+        for setting, (applies, where) in _SETTING_APPLIES.items():
+            value = getattr(self, setting)
+            if value not in (None, False) and not applies(self):
+                raise TouchdownError(
+                    f"{setting.replace('_', '-')} does not apply to policy {self.name!r} "
+                    f"(it applies to {where})"
+                )
 
     @classmethod
     def parse(cls, text: str) -> PolicySpec:
@@ -127,6 +122,68 @@ class PolicySpec:
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
         return f"{base} expl" if self.explore else base
+
+
+#: Built-in scores that never read α (so ``alpha`` does not apply to a policy using them).
+_ALPHA_FREE_SCORES = frozenset(
+    {"mean", "entropic-cell", "entropic-max", "entropic-mean", "entropic-min"}
+)
+#: Built-in policies that use no score at all (they act on the truth or on a decoded map).
+_SCORELESS = frozenset({"oracle-exact", "mcts-oracle", "decode"})
+#: MCTS policies whose rollout score is a setting (``score=``) rather than part of the name.
+_ROLLOUT_SCORE_POLICIES = frozenset({"mcts-blackbox", "mcts-belief"})
+
+
+def policy_score(spec: PolicySpec) -> str | None:
+    """The score a policy ranks cells with (§4), ``None`` for a policy that uses none."""
+    if spec.name in _SCORELESS:
+        return None
+    if spec.name in _ROLLOUT_SCORE_POLICIES:
+        return spec.score or "mean"
+    if spec.name.startswith("mcts-"):
+        return spec.name.removeprefix("mcts-")
+    return spec.name
+
+
+def _is_custom(spec: PolicySpec) -> bool:
+    """A policy registered by a user: touchdown cannot tell which settings it reads."""
+    return spec.name in POLICY_BUILDERS and spec.name not in _BUILTIN_POLICIES
+
+
+def _alpha_applies(spec: PolicySpec) -> bool:
+    score = policy_score(spec)
+    return _is_custom(spec) or (score is not None and score not in _ALPHA_FREE_SCORES)
+
+
+def _mcts(spec: PolicySpec) -> bool:
+    return _is_custom(spec) or spec.name.startswith("mcts-")
+
+
+#: Each optional setting of a spec: when it applies, and the words that say so. A setting
+#: given to a policy it does not apply to is refused with the same one line for every setting.
+_SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
+    "explore": (lambda s: s.name in SCORES, "one-step planners: the score names of SPEC §4"),
+    "alpha": (_alpha_applies, "cvar, evar, mcts-cvar, and mcts-blackbox with score=cvar or evar"),
+    "iterations": (_mcts, "mcts-* policies"),
+    "exploration_constant": (_mcts, "mcts-* policies"),
+    "score": (lambda s: s.name in _ROLLOUT_SCORE_POLICIES, "mcts-blackbox"),
+    "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
+}
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_policy_message(name: str) -> str:
+    """The one line that refuses an unknown policy name: a suggestion, names and aliases."""
+    known = policy_names()
+    return (
+        f"unknown policy {name!r}{did_you_mean(name, [*known, *POLICY_ALIASES])} "
+        f"(known: {', '.join(known)}; aliases: {', '.join(POLICY_ALIASES)})"
+    )
 
 
 LABELS: dict[str, str] = {
@@ -216,3 +273,27 @@ MCTS_POLICIES: tuple[str, ...] = (
 )
 #: The paper's 13 policies in its figure order, then the exact oracle (SPEC §8).
 PAPER_POLICIES: tuple[str, ...] = (*HEURISTIC_POLICIES, *MCTS_POLICIES, "oracle-exact")
+
+#: Names that stand for a list of policies wherever a list of policies is read
+#: (``compare --policies``, experiment ``policies``).
+POLICY_ALIASES: dict[str, tuple[str, ...]] = {
+    "heuristics": HEURISTIC_POLICIES,
+    "mcts": MCTS_POLICIES,
+    "paper": PAPER_POLICIES,
+}
+
+#: Every policy registered by touchdown itself (a later registration is a user's).
+_BUILTIN_POLICIES = frozenset(POLICY_BUILDERS) | {"decode", "mcts-belief"}
+
+
+def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
+    """Policy specs from text items, each alias of :data:`POLICY_ALIASES` expanded in place."""
+    specs: list[PolicySpec] = []
+    for item in (str(part).strip() for part in items):
+        if not item:
+            continue
+        if item in POLICY_ALIASES:
+            specs.extend(PolicySpec.parse(p) for p in POLICY_ALIASES[item])
+        else:
+            specs.append(PolicySpec.parse(item))
+    return specs

@@ -104,6 +104,21 @@ class Terrain:
                 raise TouchdownError(f"sigma_noise must be finite and >= 0, got {s}")
             object.__setattr__(self, "sigma_noise", s)
 
+    def __repr__(self) -> str:
+        """A one-line summary: shape, range of Y, start, σ_noise and where it was drawn."""
+        y = self.truth
+        parts = [
+            f"shape={self.shape}",
+            f"Y in [{float(y.min()):.3g}, {float(y.max()):.3g}]",
+            f"start={self.start}",
+            f"sigma_noise={self.sigma_noise}",
+        ]
+        for name in ("seed", "grid"):  # where the terrain was drawn, if it says (§2)
+            value = getattr(self, name, None)
+            if value is not None:
+                parts.append(f"{name}={value}")
+        return f"Terrain({', '.join(parts)})"
+
     @cached_property
     def truth(self) -> Array:
         """The true terrain value Y = prior + refinement (§2), computed once, read-only."""

@@ -130,18 +130,32 @@ def pop_problem(kwargs: dict[str, Any]) -> tuple[dict[str, Any], frozenset[str]]
 
 
 def pop_policy(kwargs: dict[str, Any]) -> PolicySpec:
-    """Take the policy options out of ``kwargs`` and build the spec (validated)."""
+    """Take the policy options out of ``kwargs`` and build the spec (validated).
+
+    An option that repeats a setting of the ``--policy`` spec must agree with it
+    (``--policy cvar:alpha=0.25 --alpha 0.5`` is refused); an option that does not apply to
+    the policy is refused by :class:`PolicySpec` with the same line for every option.
+    """
     name = kwargs.pop("policy")
     explore = kwargs.pop("explore", False)
-    settings = {
-        key: kwargs.pop(key, None)
-        for key in ("alpha", "iterations", "exploration_constant", "score")
-    }
+    settings = {key: kwargs.pop(key, None) for key in POLICY_OPTION_FIELDS}
     spec = PolicySpec.parse(name)
     given = {key: value for key, value in settings.items() if value is not None}
+    for key, value in given.items():
+        inner = getattr(spec, key)
+        if inner is not None and inner != value:
+            option = "--" + key.replace("_", "-")
+            raise TouchdownError(
+                f"{option} {value} contradicts {key.replace('_', '-')}={inner} in the policy "
+                f"spec {name!r}; give it once"
+            )
     if explore:
         given["explore"] = True
     return spec.with_(**given) if given else spec
+
+
+#: Policy options of §9 that are settings of a :class:`PolicySpec` (besides ``--explore``).
+POLICY_OPTION_FIELDS = ("alpha", "iterations", "exploration_constant", "score")
 
 
 def terrain_option(fn: F) -> F:

@@ -21,7 +21,13 @@ from touchdown.cli.options import (
 from touchdown.errors import TouchdownError
 from touchdown.files import atomic_write, check_writable
 from touchdown.params import Params
-from touchdown.policies import HEURISTIC_POLICIES, LABELS, PolicySpec, policy_names
+from touchdown.policies import (
+    LABELS,
+    POLICY_ALIASES,
+    PolicySpec,
+    expand_policies,
+    policy_names,
+)
 from touchdown.simulate import run_episode
 from touchdown.sweep import episode_rows, summary_table
 from touchdown.terrain import (
@@ -99,15 +105,8 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
 
 
 def parse_policies(text: str) -> list[PolicySpec]:
-    """A comma-separated list of policy specs; ``heuristics`` expands to the paper's eight."""
-    specs: list[PolicySpec] = []
-    for item in (part.strip() for part in text.split(",")):
-        if not item:
-            continue
-        if item == "heuristics":
-            specs.extend(PolicySpec.parse(p) for p in HEURISTIC_POLICIES)
-        else:
-            specs.append(PolicySpec.parse(item))
+    """A comma-separated list of policy specs; aliases (``heuristics``, …) expand in place."""
+    specs = expand_policies(text.split(","))
     if not specs:
         raise TouchdownError("no policies given")
     return specs
@@ -199,6 +198,10 @@ def format_summary(table: pd.DataFrame) -> str:
 
 @cli.command(name="policies")
 def list_policies() -> None:
-    """List every policy name with its label."""
+    """List every policy name with its label, then the aliases that stand for lists."""
     for name in policy_names():
         click.echo(f"{name:<20} {LABELS.get(name, name)}")
+    click.echo("")
+    click.echo("aliases (in --policies and experiment files):")
+    for alias, members in POLICY_ALIASES.items():
+        click.echo(f"{alias:<20} {', '.join(members)}")

@@ -313,8 +313,14 @@ def test_alpha_applies_where_a_score_reads_it(capsys, terrain_file):
     rec = episode_json(capsys, terrain_file, "--policy", "evar", "--alpha", 0.3)
     assert rec["policy"] == "evar:alpha=0.3"
     rec = episode_json(
-        capsys, terrain_file, "--policy", "mcts-blackbox:score=cvar", "--alpha", 0.3,
-        "--iterations", 3,
+        capsys,
+        terrain_file,
+        "--policy",
+        "mcts-blackbox:score=cvar",
+        "--alpha",
+        0.3,
+        "--iterations",
+        3,
     )
     assert "alpha=0.3" in rec["policy"]
 

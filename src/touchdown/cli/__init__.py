@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shlex
+import sys
+
 import click
 
 from touchdown.errors import TouchdownError
@@ -32,13 +35,24 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError:
         click.echo("touchdown: error: out of memory (is the grid or z0 very large?)", err=True)
         return 1
-    except click.Abort:
-        click.echo("touchdown: interrupted", err=True)
-        return 130
-    except KeyboardInterrupt:
-        click.echo("touchdown: interrupted", err=True)
+    except (click.Abort, KeyboardInterrupt):
+        click.echo(f"touchdown: interrupted{_resume_hint(argv)}", err=True)
         return 130
     return 0
+
+
+#: Commands whose interrupted run continues with ``--resume`` (finished shards are kept).
+RESUMABLE = ("run", "reproduce")
+
+
+def _resume_hint(argv: list[str] | None) -> str:
+    """``; continue with: touchdown run … --resume`` for an interrupted resumable command."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] not in RESUMABLE:
+        return ""
+    if "--resume" not in args:
+        args.append("--resume")
+    return f"; finished shards are kept, continue with: {shlex.join(['touchdown', *args])}"
 
 
 from touchdown.cli import experiments as _experiments  # noqa: E402,F401  (run/report/reproduce)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -15,6 +16,7 @@ from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, load_experiment
 from touchdown.experiments.runner import (
     EXECUTORS,
+    PILOT_GRIDS,
     check_out,
     estimate_seconds,
     pending_tasks,
@@ -44,6 +46,15 @@ _grids = click.option(
 _out = click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Output folder OUT."
 )
+
+
+def format_duration(seconds: float) -> str:
+    """``42 s``, ``3.5 min`` or ``2.1 h``."""
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def _run_options(fn: F) -> F:
@@ -87,8 +98,13 @@ def _run(
         err=True,
     )
     if tasks:
+        t0 = time.perf_counter()
         seconds = estimate_seconds(tasks, n_workers)
-        click.echo(f"estimated time: {seconds / 60:.1f} min", err=True)
+        click.echo(
+            f"estimated time: {format_duration(seconds)} (timed pilot of {PILOT_GRIDS} grids "
+            f"per policy and regime, {time.perf_counter() - t0:.1f} s)",
+            err=True,
+        )
     run_experiment(
         experiment, out, executor=executor, workers=n_workers, resume=resume, address=address
     )

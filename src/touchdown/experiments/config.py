@@ -6,15 +6,21 @@ every regime (k, σ_noise) it lists::
     name = "quick"
     [params]                 # optional: any touchdown.Params field
     z0 = 30
+    k = [4, 15]              # k and sigma_noise here are the default regime lists
     [[study]]
     name = "primary"
     seed = 0                 # base seed of the grids (SPEC §2)
     grids = 200
-    k = [15]
-    sigma_noise = [5.0]
+    sigma_noise = [5.0]      # regimes: every k × every sigma_noise ...
     policies = ["mean", "cvar:explore:alpha=0.25", "mcts-oracle"]
+    [[study]]
+    name = "pairs"
+    regimes = [[4, 2], [15, 5]]   # ... or an explicit list of (k, sigma_noise) pairs
+    policies = ["heuristics"]     # aliases expand (touchdown policies lists them)
 
-Every defect (unknown key, value out of range, unknown policy) is one TouchdownError line.
+Every key is documented in ``docs/experiments.md``. Every defect (unknown key, value out of
+range, unknown policy) is one TouchdownError line, with a "did you mean" for a misspelt key or
+policy name.
 """
 
 from __future__ import annotations
@@ -27,10 +33,20 @@ from typing import Any
 
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
-from touchdown.policies import PolicySpec
+from touchdown.policies import PolicySpec, did_you_mean, expand_policies
 
 PRESETS = ("quick", "paper")
-_STUDY_KEYS = {"name", "seed", "grids", "k", "sigma_noise", "policies", "block", "role"}
+_STUDY_KEYS = {
+    "name",
+    "seed",
+    "grids",
+    "k",
+    "sigma_noise",
+    "regimes",
+    "policies",
+    "block",
+    "role",
+}
 _TOP_KEYS = {"name", "description", "params", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
 ROLES = ("eval", "tuning")
@@ -49,6 +65,8 @@ class Study:
         policies: Policy specs (text form of :class:`touchdown.PolicySpec`).
         block: Grids per task (and per shard).
         role: ``eval`` or ``tuning``.
+        pairs: An explicit list of (k, σ_noise) regimes (the file's ``regimes``); ``None``
+            means the product of ``k`` and ``sigma_noise``.
 
     """
 
@@ -60,10 +78,13 @@ class Study:
     policies: tuple[PolicySpec, ...]
     block: int = 50
     role: str = "eval"
+    pairs: tuple[tuple[float, float], ...] | None = None
 
     @property
     def regimes(self) -> list[tuple[float, float]]:
-        """Every (k, σ_noise) pair, k-major."""
+        """Every (k, σ_noise) regime: the explicit pairs, or the product k-major."""
+        if self.pairs is not None:
+            return list(self.pairs)
         return [(k, s) for k in self.k for s in self.sigma_noise]
 
 
@@ -85,7 +106,7 @@ class Experiment:
         }
         rest = {key: value for key, value in changes.items() if key not in regime}
         params = self.params.with_(**rest) if rest else self.params
-        studies = tuple(Study(**{**_as_dict(s), **regime}) for s in self.studies)
+        studies = tuple(_with_regime(s, regime) for s in self.studies)
         return Experiment(self.name, params, studies, self.description)
 
     def with_grids(self, grids: int) -> Experiment:
@@ -99,6 +120,43 @@ class Experiment:
 
 def _as_dict(study: Study) -> dict[str, Any]:
     return {f.name: getattr(study, f.name) for f in fields(study)}
+
+
+def _with_regime(study: Study, regime: dict[str, tuple[float, ...]]) -> Study:
+    """``study`` with its k and/or σ_noise replaced by one value (explicit pairs too)."""
+    if not regime:
+        return study
+    changed = {**_as_dict(study), **regime}
+    if study.pairs is not None:
+        k, s = regime.get("k"), regime.get("sigma_noise")
+        pairs = [(k[0] if k else pk, s[0] if s else ps) for pk, ps in study.pairs]
+        changed["pairs"] = tuple(dict.fromkeys(pairs))
+    return Study(**changed)
+
+
+def _unknown_key(where: str, key: str, known: set[str], table: str = "") -> TouchdownError:
+    """One line refusing ``key``, with the closest known key if there is one."""
+    return TouchdownError(
+        f"{where}: unknown key {key!r}{table}{did_you_mean(key, sorted(known))}"
+        f" (known: {', '.join(sorted(known))})"
+    )
+
+
+def _regime_pairs(value: Any, where: str) -> tuple[tuple[float, float], ...]:
+    """The ``regimes`` key: a non-empty list of distinct [k, sigma_noise] pairs."""
+    if not isinstance(value, list) or not value:
+        raise TouchdownError(f"{where}: regimes must be a non-empty list of [k, sigma_noise]")
+    pairs: list[tuple[float, float]] = []
+    for item in value:
+        if not isinstance(item, list) or len(item) != 2:
+            raise TouchdownError(f"{where}: each regime must be [k, sigma_noise], got {item!r}")
+        k, sigma = _numbers(item, where, "regimes")
+        if k < 0 or sigma < 0:
+            raise TouchdownError(f"{where}: regime {item!r} has a negative k or sigma_noise")
+        if (k, sigma) in pairs:
+            raise TouchdownError(f"{where}: regime {item!r} is listed twice")
+        pairs.append((k, sigma))
+    return tuple(pairs)
 
 
 def _numbers(value: Any, where: str, key: str) -> tuple[float, ...]:
@@ -123,16 +181,25 @@ def _int(value: Any, where: str, key: str, minimum: int) -> int:
 
 def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
     """Validate a parsed TOML document into an :class:`Experiment`."""
-    unknown = set(data) - _TOP_KEYS
-    if unknown:
-        raise TouchdownError(f"{source}: unknown key {sorted(unknown)[0]!r}")
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise _unknown_key(source, key, _TOP_KEYS)
     param_fields = {f.name for f in fields(Params)}
     raw_params = data.get("params", {})
     if not isinstance(raw_params, dict):
         raise TouchdownError(f"{source}: [params] must be a table")
     for key in raw_params:
-        if key not in param_fields or key in ("k", "sigma_noise"):
-            raise TouchdownError(f"{source}: unknown key {key!r} in [params]")
+        if key not in param_fields:
+            raise _unknown_key(source, key, param_fields, " in [params]")
+    raw_params = dict(raw_params)
+    # k and sigma_noise in [params] are the default regime lists of every study.
+    default_regime = {
+        key: _numbers(raw_params[key], f"{source}: [params]", key)
+        for key in ("k", "sigma_noise")
+        if key in raw_params
+    }
+    for key, values in default_regime.items():
+        raw_params[key] = values[0]
     if "start" in raw_params:
         raw_params = {**raw_params, "start": tuple(raw_params["start"])}
     try:
@@ -147,9 +214,9 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
     studies: list[Study] = []
     for number, raw in enumerate(raw_studies):
         where = f"{source}: study {raw.get('name', number)!r}"
-        unknown = set(raw) - _STUDY_KEYS
-        if unknown:
-            raise TouchdownError(f"{where}: unknown key {sorted(unknown)[0]!r}")
+        for key in raw:
+            if key not in _STUDY_KEYS:
+                raise _unknown_key(where, key, _STUDY_KEYS)
         for key in ("name", "policies"):
             if key not in raw:
                 raise TouchdownError(f"{where}: missing key {key!r}")
@@ -158,8 +225,26 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
             raise TouchdownError(f"{where}: name must be letters, digits, '-' or '_'")
         if any(s.name == name for s in studies):
             raise TouchdownError(f"{where}: duplicate study name")
-        k = _numbers(raw.get("k", params.k), where, "k")
-        sigma = _numbers(raw.get("sigma_noise", params.sigma_noise), where, "sigma_noise")
+        pairs = None
+        if "regimes" in raw:
+            both = [key for key in ("k", "sigma_noise") if key in raw]
+            if both:
+                raise TouchdownError(
+                    f"{where}: give either regimes or k/sigma_noise, not both "
+                    f"(regimes and {' and '.join(both)} are set)"
+                )
+            pairs = _regime_pairs(raw["regimes"], where)
+            k = tuple(dict.fromkeys(p[0] for p in pairs))
+            sigma = tuple(dict.fromkeys(p[1] for p in pairs))
+        else:
+            k = _numbers(raw.get("k", list(default_regime.get("k", [params.k]))), where, "k")
+            sigma = _numbers(
+                raw.get(
+                    "sigma_noise", list(default_regime.get("sigma_noise", [params.sigma_noise]))
+                ),
+                where,
+                "sigma_noise",
+            )
         for value in k:
             if value < 0:
                 raise TouchdownError(f"{where}: k must be >= 0, got {value:g}")
@@ -169,7 +254,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         if not isinstance(raw["policies"], list) or not raw["policies"]:
             raise TouchdownError(f"{where}: policies must be a non-empty list")
         try:
-            policies = tuple(PolicySpec.parse(str(p)) for p in raw["policies"])
+            policies = tuple(expand_policies(str(p) for p in raw["policies"]))
         except TouchdownError as exc:
             raise TouchdownError(f"{where}: {exc}") from None
         if len({p.key for p in policies}) != len(policies):
@@ -188,6 +273,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 policies=policies,
                 block=min(_int(raw.get("block", 50), where, "block", 1), grids),
                 role=role,
+                pairs=pairs,
             )
         )
     return Experiment(

@@ -146,21 +146,47 @@ _EXECUTORS: dict[str, Callable[[list[Task], int, str | None], Iterator[tuple[Tas
 }
 
 
-def estimate_seconds(tasks: list[Task], workers: int) -> float:
-    """Estimated wall time of ``tasks``: each distinct policy is timed on one warm grid."""
-    cost: dict[str, float] = {}
-    total = 0.0
+#: Grids per (policy, regime) that the pilot of :func:`estimate_seconds` runs and times.
+PILOT_GRIDS = 3
+
+
+def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> float:
+    """Estimated wall time of ``tasks`` on ``workers`` workers, from a short timed pilot.
+
+    The pilot runs every distinct (policy, regime) of the tasks on its first ``pilot_grids``
+    grids (after one untimed warm-up episode per policy, which loads compiled code), the way a
+    task runs them (rows built, frame made). Each task's cost is its grids times the per-grid
+    cost of its policies; the tasks are then scheduled first-in first-out on the workers as
+    the executors hand them out, so one long task is not divided among idle workers.
+    """
+    per_grid: dict[tuple[str, Params], float] = {}
+    warm: set[str] = set()
+    costs = []
     for task in tasks:
+        cost = 0.0
         for spec in task.policies:
-            key = spec.key
-            if key not in cost:
-                probe = Task(task.study, task.role, task.params, task.seed, 0, 1, (spec,))
-                run_task(probe)  # warm caches and compiled code
+            key = (spec.key, task.params)
+            if key not in per_grid:
+                if spec.key not in warm:
+                    run_task(Task(task.study, task.role, task.params, task.seed, 0, 1, (spec,)))
+                    warm.add(spec.key)
+                n = max(1, min(pilot_grids, task.last - task.first))
+                probe = Task(task.study, task.role, task.params, task.seed, 0, n, (spec,))
                 t0 = time.perf_counter()
                 run_task(probe)
-                cost[key] = time.perf_counter() - t0
-            total += cost[key] * (task.last - task.first)
-    return total / max(1, workers)
+                per_grid[key] = (time.perf_counter() - t0) / n
+            cost += per_grid[key] * (task.last - task.first)
+        costs.append(cost)
+    return fifo_makespan(costs, workers)
+
+
+def fifo_makespan(costs: list[float], workers: int) -> float:
+    """Finish time of ``costs`` handed out in order, each to the first free of ``workers``."""
+    free = [0.0] * max(1, workers)
+    for cost in costs:
+        slot = min(range(len(free)), key=free.__getitem__)
+        free[slot] += cost
+    return max(free)
 
 
 def finished_shards(out: str | Path) -> set[str]:
@@ -259,33 +285,56 @@ def _with_progress(
 
 
 def _check_extends(stored: dict[str, Any], new: dict[str, Any], out: Path) -> None:
-    """Resume only the same experiment, or one that adds studies and changes none."""
-    studies = {s["name"]: s for s in new["studies"]}
-    same_params = stored["params"] == new["params"]
-    if not same_params or any(studies.get(s["name"]) != s for s in stored["studies"]):
+    """Resume only the same experiment, or one that adds studies and changes none.
+
+    A refusal names the first field that differs, with its stored and its new value.
+    """
+    difference = manifest_difference(stored, new)
+    if difference is not None:
         raise TouchdownError(
-            f"{out} holds a different experiment ({stored.get('name')!r}); resume refused"
+            f"{out} holds a different experiment ({stored.get('name')!r}): {difference}; "
+            f"resume refused (use another --out, or restore the stored setting)"
         )
 
 
+def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | None:
+    """The first change that makes ``new`` not a continuation of ``stored``, in words."""
+    old_params, new_params = stored.get("params", {}), new.get("params", {})
+    for key in sorted(set(old_params) | set(new_params)):
+        if old_params.get(key) != new_params.get(key):
+            return f"[params] {key} was {old_params.get(key)!r}, now {new_params.get(key)!r}"
+    studies = {s["name"]: s for s in new["studies"]}
+    for old in stored["studies"]:
+        study = studies.get(old["name"])
+        if study is None:
+            return f"study {old['name']!r} is stored but no longer in the experiment"
+        for key in list(old) + [k for k in study if k not in old]:
+            if old.get(key) != study.get(key):
+                return f"study {old['name']!r} {key} was {old.get(key)!r}, now {study.get(key)!r}"
+    return None
+
+
 def _manifest(experiment: Experiment) -> dict[str, Any]:
+    studies = []
+    for s in experiment.studies:
+        entry: dict[str, Any] = {
+            "name": s.name,
+            "role": s.role,
+            "seed": s.seed,
+            "grids": s.grids,
+            "block": s.block,
+            "k": list(s.k),
+            "sigma_noise": list(s.sigma_noise),
+            "policies": [p.key for p in s.policies],
+        }
+        if s.pairs is not None:  # only then: manifests of product-form studies stay as they were
+            entry["regimes"] = [list(pair) for pair in s.pairs]
+        studies.append(entry)
     return {
         "name": experiment.name,
         "description": experiment.description,
         "params": experiment.params.to_dict(),
-        "studies": [
-            {
-                "name": s.name,
-                "role": s.role,
-                "seed": s.seed,
-                "grids": s.grids,
-                "block": s.block,
-                "k": list(s.k),
-                "sigma_noise": list(s.sigma_noise),
-                "policies": [p.key for p in s.policies],
-            }
-            for s in experiment.studies
-        ],
+        "studies": studies,
     }
 
 

@@ -1,0 +1,182 @@
+"""Experiment files as a user writes them (issue 11): every problem parameter in [params],
+explicit regime lists, suggestions for misspellings, resume refusals that say what changed,
+the Ctrl-C resume hint and the pilot-calibrated time estimate."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from touchdown import TouchdownError
+from touchdown.cli import main
+from touchdown.experiments import runner
+from touchdown.experiments.config import parse_experiment
+from touchdown.experiments.runner import (
+    estimate_seconds,
+    fifo_makespan,
+    load_episodes,
+    plan_tasks,
+    run_experiment,
+)
+from touchdown.policies import HEURISTIC_POLICIES, PolicySpec
+
+STUDY = {"name": "main", "seed": 3, "grids": 4, "block": 2, "policies": ["mean", "oracle-exact"]}
+BASE = {"name": "mine", "params": {"rows": 9, "cols": 9, "z0": 8, "z_upd": 6}, "study": [STUDY]}
+
+
+def _parse(**changes):
+    return parse_experiment({**BASE, **changes}, "exp.toml")
+
+
+def _error(**changes) -> str:
+    with pytest.raises(TouchdownError) as info:
+        _parse(**changes)
+    message = str(info.value)
+    assert "\n" not in message
+    return message
+
+
+def test_params_take_k_and_sigma_noise_as_default_regime_lists():
+    exp = _parse(params={**BASE["params"], "k": [4, 15], "sigma_noise": 2})
+    assert exp.studies[0].regimes == [(4.0, 2.0), (15.0, 2.0)]
+    # a study's own list wins over the [params] default
+    exp = _parse(
+        params={**BASE["params"], "k": [4, 15]}, study=[{**STUDY, "k": [0], "sigma_noise": [5]}]
+    )
+    assert exp.studies[0].regimes == [(0.0, 5.0)]
+
+
+def test_every_params_field_is_accepted():
+    from dataclasses import fields
+
+    from touchdown.params import Params
+
+    defaults = Params()
+    raw = {f.name: getattr(defaults, f.name) for f in fields(Params)}
+    raw = {key: value for key, value in raw.items() if value is not None}
+    exp = _parse(params=raw)
+    assert exp.params == defaults
+
+
+def test_explicit_regimes_run_exactly_those_pairs(tmp_path):
+    exp = _parse(study=[{**STUDY, "regimes": [[4, 2], [15, 5]]}])
+    assert exp.studies[0].regimes == [(4.0, 2.0), (15.0, 5.0)]
+    run_experiment(exp, tmp_path, executor="serial", progress=False)
+    rows = load_episodes(tmp_path)
+    assert set(zip(rows["k"], rows["sigma_noise"], strict=True)) == {(4.0, 2.0), (15.0, 5.0)}
+    manifest = json.loads((tmp_path / "experiment.json").read_text())
+    assert manifest["studies"][0]["regimes"] == [[4.0, 2.0], [15.0, 5.0]]
+
+
+def test_regimes_and_product_lists_together_are_refused():
+    message = _error(study=[{**STUDY, "regimes": [[4, 2]], "sigma_noise": [5]}])
+    assert "either regimes or k/sigma_noise" in message and "sigma_noise" in message
+
+
+@pytest.mark.parametrize(
+    ("regimes", "needle"),
+    [([], "non-empty"), ([[4]], "[k, sigma_noise]"), ([[4, 2], [4, 2]], "twice"),
+     ([[-1, 2]], "negative"), ([["a", 2]], "numbers")],
+)  # fmt: skip
+def test_bad_regimes_are_one_line(regimes, needle):
+    assert needle in _error(study=[{**STUDY, "regimes": regimes}])
+
+
+def test_problem_options_replace_explicit_regimes():
+    exp = _parse(study=[{**STUDY, "regimes": [[4, 2], [15, 5]]}]).with_params({"k": 7.0})
+    assert exp.studies[0].regimes == [(7.0, 2.0), (7.0, 5.0)]
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"studdy": []}, "unknown key 'studdy' (did you mean 'study'?)"),
+        ({"params": {"z_upp": 3}}, "unknown key 'z_upp' in [params] (did you mean 'z_upd'?)"),
+        ({"study": [{**STUDY, "grdis": 3}]}, "unknown key 'grdis' (did you mean 'grids'?)"),
+        (
+            {"study": [{**STUDY, "policies": ["entropic-mux"]}]},
+            "unknown policy 'entropic-mux' (did you mean 'entropic-max'?)",
+        ),
+        ({"study": [{**STUDY, "policies": ["heuristic"]}]}, "(did you mean 'heuristics'?)"),
+    ],
+)
+def test_misspellings_get_a_suggestion(changes, needle):
+    assert needle in _error(**changes)
+
+
+def test_aliases_expand_in_experiment_files():
+    exp = _parse(study=[{**STUDY, "policies": ["heuristics", "oracle-exact"]}])
+    keys = [p.key for p in exp.studies[0].policies]
+    assert keys[:8] == [PolicySpec.parse(p).key for p in HEURISTIC_POLICIES]
+    assert len(exp.studies[0].policies) == 9
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"params": {**BASE["params"], "z0": 7}}, "[params] z0 was 8, now 7"),
+        ({"study": [{**STUDY, "grids": 6}]}, "study 'main' grids was 4, now 6"),
+        (
+            {"study": [{**STUDY, "policies": ["mean"]}]},
+            "study 'main' policies was ['mean', 'oracle-exact'], now ['mean']",
+        ),
+        ({"study": [{**STUDY, "name": "other"}]}, "study 'main' is stored but no longer"),
+    ],
+)
+def test_refused_resume_names_the_field_and_both_values(tmp_path, changes, needle):
+    run_experiment(_parse(), tmp_path, executor="serial", progress=False)
+    with pytest.raises(TouchdownError) as info:
+        run_experiment(_parse(**changes), tmp_path, executor="serial", progress=False, resume=True)
+    assert needle in str(info.value) and "resume refused" in str(info.value)
+
+
+def test_ctrl_c_prints_the_exact_resume_command(tmp_path, capsys, monkeypatch):
+    path = tmp_path / "exp.toml"
+    path.write_text(
+        'name = "mine"\n[params]\nrows = 9\ncols = 9\nz0 = 8\n'
+        '[[study]]\nname = "main"\ngrids = 2\npolicies = ["mean"]\n'
+    )
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("touchdown.cli.experiments.run_experiment", interrupted)
+    out = tmp_path / "my out"
+    code = main(["run", str(path), "--out", str(out), "--executor", "serial"])
+    err = capsys.readouterr().err
+    assert code == 130
+    lines = err.strip().splitlines()
+    assert lines[-1] == (
+        f"touchdown: interrupted; finished shards are kept, continue with: touchdown run "
+        f"{path} --out '{out}' --executor serial --resume"
+    )
+
+
+def test_fifo_makespan_does_not_split_a_task_among_workers():
+    assert fifo_makespan([10.0], 4) == 10.0
+    assert fifo_makespan([3.0, 1.0, 1.0, 1.0], 2) == 3.0
+    assert fifo_makespan([1.0] * 6, 2) == 3.0
+    assert fifo_makespan([2.0, 2.0], 1) == 4.0
+
+
+def test_estimate_comes_from_a_timed_pilot(monkeypatch):
+    """Each (policy, regime) is piloted once on a few grids and scaled by each task's grids."""
+    exp = _parse(study=[{**STUDY, "grids": 12, "block": 4, "k": [0, 15], "sigma_noise": [5]}])
+    tasks = plan_tasks(exp)
+    piloted: list[tuple[str, float, int]] = []
+
+    def counting(task):  # stands in for running the episodes: the clock below is the cost
+        piloted.append((task.policies[0].key, task.params.k, task.last - task.first))
+
+    ticks = iter(range(1000))
+    monkeypatch.setattr(runner, "run_task", counting)
+    monkeypatch.setattr(runner.time, "perf_counter", lambda: float(next(ticks)))
+    seconds = estimate_seconds(tasks, workers=1, pilot_grids=3)
+    timed = [p for p in piloted if p[2] == 3]
+    # one timed pilot per (policy, regime), warm-up once per policy
+    assert sorted(timed) == sorted((p, k, 3) for p in ("mean", "oracle-exact") for k in (0.0, 15.0))
+    assert [p for p in piloted if p[2] == 1] == [("mean", 0.0, 1), ("oracle-exact", 0.0, 1)]
+    # each pilot "takes" 1 s for 3 grids: 2 policies x 2 regimes x 12 grids / 3 s per grid
+    assert seconds == pytest.approx(2 * 2 * 12 / 3)

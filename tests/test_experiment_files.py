@@ -5,7 +5,6 @@ the Ctrl-C resume hint and the pilot-calibrated time estimate."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 

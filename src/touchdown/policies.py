@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from touchdown.decode import DecodePlanner
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy
@@ -30,7 +31,10 @@ class PolicySpec:
         alpha: CVaR/EVaR level; ``None`` means the problem's ``alpha``.
         iterations: MCTS iterations per decision; ``None`` means the MCTS default.
         exploration_constant: MCTS UCT constant; ``None`` means the MCTS default.
-        score: Rollout score of ``mcts-blackbox``; ``None`` means ``mean``.
+        score: Rollout score of ``mcts-blackbox`` and ``mcts-belief``; ``None`` means ``mean``.
+        lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
+        policy_seed: Seed of the policy's own random stream (``mcts-belief``, and
+            ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
 
     """
 
@@ -41,6 +45,7 @@ class PolicySpec:
     exploration_constant: float | None = None
     score: str | None = None
     lambda_explore: float | None = None
+    policy_seed: int | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -60,6 +65,8 @@ class PolicySpec:
             )
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
+        if self.policy_seed is not None and self.policy_seed < 0:
+            raise TouchdownError(f"policy seed must be >= 0, got {self.policy_seed}")
         for setting, (applies, where) in _SETTING_APPLIES.items():
             value = getattr(self, setting)
             if value not in (None, False) and not applies(self):
@@ -85,7 +92,7 @@ class PolicySpec:
             try:
                 if key == "score":
                     kwargs[key] = value
-                elif key == "iterations":
+                elif key in ("iterations", "policy_seed"):
                     kwargs[key] = int(value)
                 else:
                     kwargs[key] = float(value)
@@ -103,7 +110,14 @@ class PolicySpec:
         parts = [self.name]
         if self.explore:
             parts.append("explore")
-        for field in ("alpha", "iterations", "exploration_constant", "score", "lambda_explore"):
+        for field in (
+            "alpha",
+            "iterations",
+            "exploration_constant",
+            "score",
+            "lambda_explore",
+            "policy_seed",
+        ):
             value = getattr(self, field)
             if value is not None:
                 parts.append(f"{field.replace('_', '-')}={value}")
@@ -115,12 +129,14 @@ class PolicySpec:
         base = LABELS.get(self.name, self.name)
         if self.name in ("cvar", "evar", "mcts-cvar") and self.alpha is not None:
             base = f"{base} {self.alpha:.2f}"
-        if self.score is not None and self.name == "mcts-blackbox":
+        if self.score is not None and self.name in SAMPLING_POLICIES:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
+        if self.policy_seed is not None:
+            base = f"{base} seed={self.policy_seed}"
         return f"{base} expl" if self.explore else base
 
 
@@ -130,15 +146,13 @@ _ALPHA_FREE_SCORES = frozenset(
 )
 #: Built-in policies that use no score at all (they act on the truth or on a decoded map).
 _SCORELESS = frozenset({"oracle-exact", "mcts-oracle", "decode"})
-#: MCTS policies whose rollout score is a setting (``score=``) rather than part of the name.
-_ROLLOUT_SCORE_POLICIES = frozenset({"mcts-blackbox", "mcts-belief"})
 
 
 def policy_score(spec: PolicySpec) -> str | None:
     """The score a policy ranks cells with (§4), ``None`` for a policy that uses none."""
     if spec.name in _SCORELESS:
         return None
-    if spec.name in _ROLLOUT_SCORE_POLICIES:
+    if spec.name in SAMPLING_POLICIES:  # the rollout score is a setting (``score=``)
         return spec.score or "mean"
     if spec.name.startswith("mcts-"):
         return spec.name.removeprefix("mcts-")
@@ -163,10 +177,14 @@ def _mcts(spec: PolicySpec) -> bool:
 #: given to a policy it does not apply to is refused with the same one line for every setting.
 _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
     "explore": (lambda s: s.name in SCORES, "one-step planners: the score names of SPEC §4"),
-    "alpha": (_alpha_applies, "cvar, evar, mcts-cvar, and mcts-blackbox with score=cvar or evar"),
+    "alpha": (
+        _alpha_applies,
+        "cvar, evar, mcts-cvar, and mcts-blackbox/mcts-belief with score=cvar or evar",
+    ),
     "iterations": (_mcts, "mcts-* policies"),
     "exploration_constant": (_mcts, "mcts-* policies"),
-    "score": (lambda s: s.name in _ROLLOUT_SCORE_POLICIES, "mcts-blackbox"),
+    "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
+    "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
 }
 
@@ -200,7 +218,12 @@ LABELS: dict[str, str] = {
     "mcts-entropic-max": "MCTS Max σ",
     "mcts-oracle": "MCTS Oracle",
     "mcts-blackbox": "MCTS Blackbox",
+    "mcts-belief": "MCTS Belief",
+    "decode": "Decode",
 }
+
+#: Policies that read ``score`` (their rollout score) and ``policy_seed`` (§6, §11).
+SAMPLING_POLICIES: tuple[str, ...] = ("mcts-blackbox", "mcts-belief")
 
 #: Builds the per-episode policy from its spec, the problem and the (true) terrain.
 Builder = Callable[[PolicySpec, Params, Terrain], Policy]
@@ -243,6 +266,7 @@ def _one_step(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 
 
 register_policy("oracle-exact", lambda spec, params, terrain: OracleExact(params, terrain))
+register_policy("decode", lambda spec, params, terrain: DecodePlanner(params, terrain))
 
 #: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (

@@ -155,7 +155,7 @@ def pop_policy(kwargs: dict[str, Any]) -> PolicySpec:
 
 
 #: Policy options of §9 that are settings of a :class:`PolicySpec` (besides ``--explore``).
-POLICY_OPTION_FIELDS = ("alpha", "iterations", "exploration_constant", "score")
+POLICY_OPTION_FIELDS = ("alpha", "iterations", "exploration_constant", "score", "policy_seed")
 
 
 def terrain_option(fn: F) -> F:

@@ -192,7 +192,7 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
             result = policy.search(belief, cell, z)
             # the same call forced onto the eager kernel (it takes neither spans nor cache)
             monkeypatch.setattr(
-                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26])
+                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26], a[-1])
             )
             forced = policy.search(belief, cell, z)
             monkeypatch.setattr(search, "search_blackbox_local", lazy)

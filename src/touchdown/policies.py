@@ -230,11 +230,29 @@ Builder = Callable[[PolicySpec, Params, Terrain], Policy]
 POLICY_BUILDERS: dict[str, Builder] = {}
 
 
-def register_policy(name: str, builder: Builder, label: str | None = None) -> None:
-    """Register a policy name (one line per new planner)."""
+#: Policies that apply only under some sensor models (§10, §11): name → those sensors.
+POLICY_SENSORS: dict[str, tuple[str, ...]] = {}
+
+
+def register_policy(
+    name: str,
+    builder: Builder,
+    label: str | None = None,
+    sensors: tuple[str, ...] | None = None,
+) -> None:
+    """Register a policy name (one line per new planner); ``sensors`` names the only sensor
+    models it applies under (``None``: every sensor).
+    """
     POLICY_BUILDERS[name] = builder
     if label is not None:
         LABELS[name] = label
+    if sensors is not None:
+        POLICY_SENSORS[name] = tuple(sensors)
+
+
+def applies_under(spec: PolicySpec, sensor: str) -> bool:
+    """Whether the policy of ``spec`` runs under the sensor model ``sensor``."""
+    return sensor in POLICY_SENSORS.get(spec.name, (sensor,))
 
 
 def policy_names() -> list[str]:
@@ -266,7 +284,9 @@ def _one_step(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 
 
 register_policy("oracle-exact", lambda spec, params, terrain: OracleExact(params, terrain))
-register_policy("decode", lambda spec, params, terrain: DecodePlanner(params, terrain))
+register_policy(
+    "decode", lambda spec, params, terrain: DecodePlanner(params, terrain), sensors=("designed",)
+)
 
 #: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from touchdown.calibration import BANDS, CoverageTally
 from touchdown.metrics import summarize
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
@@ -19,6 +20,7 @@ from touchdown.terrain import make_terrain
 EPISODE_COLUMNS: tuple[str, ...] = (
     "k",
     "sigma_noise",
+    "sensor",
     "grid",
     "policy",
     "label",
@@ -32,37 +34,52 @@ EPISODE_COLUMNS: tuple[str, ...] = (
 )
 
 
+#: Calibration columns of a study that asks for them (SPEC §10, :mod:`touchdown.calibration`).
+CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
+    f"cover_{kind}_{band}" for kind in ("n", "hit") for band in range(BANDS)
+)
+
+
 def episode_rows(
-    params: Params, specs: Sequence[PolicySpec], seed: int, grids: Iterable[int]
+    params: Params,
+    specs: Sequence[PolicySpec],
+    seed: int,
+    grids: Iterable[int],
+    calibration: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
     Grid g is drawn as SPEC §2 says, so it is the same for every policy, run, worker count
-    and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps.
+    and executor, and so is its observation noise (§10). ``oracle_value`` is the grid's
+    ``oracle-exact`` value, for gaps. With ``calibration`` each row also carries the
+    :class:`touchdown.calibration.CoverageTally` of its episode.
     """
     rows: list[dict[str, Any]] = []
     for grid in grids:
         terrain = make_terrain(params, seed, grid)
         _, oracle_value = oracle_exact_target(terrain, params)
         for spec in specs:
-            record = run_episode(spec, terrain, params)
+            tally = CoverageTally(terrain, params) if calibration else None
+            record = run_episode(spec, terrain, params, observe=tally)
             ms_mean, ms_median = step_ms(record)
-            rows.append(
-                {
-                    "k": float(params.k),
-                    "sigma_noise": float(params.sigma_noise),
-                    "grid": int(grid),
-                    "policy": spec.key,
-                    "label": spec.label,
-                    "landing_value": record.landing_value,
-                    "oracle_value": oracle_value,
-                    "lateral_moves": record.lateral_moves,
-                    "landing_i": record.landing_cell[0],
-                    "landing_j": record.landing_cell[1],
-                    "step_ms_mean": ms_mean,
-                    "step_ms_median": ms_median,
-                }
-            )
+            row = {
+                "k": float(params.k),
+                "sigma_noise": float(params.sigma_noise),
+                "sensor": params.sensor,
+                "grid": int(grid),
+                "policy": spec.key,
+                "label": spec.label,
+                "landing_value": record.landing_value,
+                "oracle_value": oracle_value,
+                "lateral_moves": record.lateral_moves,
+                "landing_i": record.landing_cell[0],
+                "landing_j": record.landing_cell[1],
+                "step_ms_mean": ms_mean,
+                "step_ms_median": ms_median,
+            }
+            if tally is not None:
+                row.update(tally.columns())
+            rows.append(row)
     return rows
 
 

@@ -46,6 +46,8 @@ _STUDY_KEYS = {
     "policies",
     "block",
     "role",
+    "sensors",
+    "calibration",
 }
 _TOP_KEYS = {"name", "description", "params", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
@@ -67,6 +69,10 @@ class Study:
         role: ``eval`` or ``tuning``.
         pairs: An explicit list of (k, σ_noise) regimes (the file's ``regimes``); ``None``
             means the product of ``k`` and ``sigma_noise``.
+        sensors: Sensor models to run every regime under (SPEC §10); ``None`` means the
+            experiment's ``sensor`` parameter. A policy that applies only under some sensors
+            (``decode``) runs only under those.
+        calibration: Add the calibration tallies (``cover_n_*``, ``cover_hit_*``) to the rows.
 
     """
 
@@ -79,6 +85,8 @@ class Study:
     block: int = 50
     role: str = "eval"
     pairs: tuple[tuple[float, float], ...] | None = None
+    sensors: tuple[str, ...] | None = None
+    calibration: bool = False
 
     @property
     def regimes(self) -> list[tuple[float, float]]:
@@ -263,6 +271,10 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         if role not in ROLES:
             raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
         grids = _int(raw.get("grids", 200), where, "grids", 1)
+        sensors = _sensors(raw["sensors"], where) if "sensors" in raw else None
+        calibration = raw.get("calibration", False)
+        if not isinstance(calibration, bool):
+            raise TouchdownError(f"{where}: calibration must be true or false")
         studies.append(
             Study(
                 name=name,
@@ -274,6 +286,8 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 block=min(_int(raw.get("block", 50), where, "block", 1), grids),
                 role=role,
                 pairs=pairs,
+                sensors=sensors,
+                calibration=calibration,
             )
         )
     return Experiment(
@@ -282,6 +296,23 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         studies=tuple(studies),
         description=str(data.get("description", "")),
     )
+
+
+def _sensors(value: Any, where: str) -> tuple[str, ...]:
+    """The ``sensors`` key: a non-empty list of distinct registered sensor names."""
+    from touchdown.sensors import SENSORS
+
+    if not isinstance(value, list) or not value:
+        raise TouchdownError(f"{where}: sensors must be a non-empty list of sensor names")
+    for name in value:
+        if name not in SENSORS:
+            raise TouchdownError(
+                f"{where}: unknown sensor {name!r}{did_you_mean(str(name), SENSORS)} "
+                f"(known: {', '.join(SENSORS)})"
+            )
+    if len(set(value)) != len(value):
+        raise TouchdownError(f"{where}: a sensor is listed twice")
+    return tuple(str(name) for name in value)
 
 
 def load_experiment(source: str | Path) -> Experiment:

@@ -79,7 +79,9 @@ def _regime(frame: pd.DataFrame, k: float, sigma: float) -> pd.DataFrame:
 
 def _dedupe(frame: pd.DataFrame) -> pd.DataFrame:
     """One copy of each (seed, k, σ, grid, policy): the first study that ran it."""
-    return frame.drop_duplicates(["seed", "k", "sigma_noise", "grid", "policy"], keep="first")
+    return frame.drop_duplicates(
+        ["seed", "sensor", "k", "sigma_noise", "grid", "policy"], keep="first"
+    )
 
 
 def _ordered(table: pd.DataFrame) -> pd.DataFrame:

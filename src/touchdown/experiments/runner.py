@@ -24,8 +24,8 @@ from touchdown.errors import TouchdownError
 from touchdown.experiments.config import Experiment
 from touchdown.files import atomic_write
 from touchdown.params import Params
-from touchdown.policies import PolicySpec
-from touchdown.sweep import EPISODE_COLUMNS, episode_rows
+from touchdown.policies import PolicySpec, applies_under
+from touchdown.sweep import CALIBRATION_COLUMNS, EPISODE_COLUMNS, episode_rows
 
 EXECUTORS = ("serial", "processes", "dask")
 #: Columns that are measurements of wall time, so they differ between runs.
@@ -43,12 +43,14 @@ class Task:
     first: int
     last: int
     policies: tuple[PolicySpec, ...]
+    calibration: bool = False
 
     @property
     def shard_name(self) -> str:
-        """The shard file's name (unique per task)."""
+        """The shard file's name (unique per task; the sensor is named unless designed)."""
+        sensor = "" if self.params.sensor == "designed" else f"__{self.params.sensor}"
         return (
-            f"{self.study}__k{self.params.k:g}__s{self.params.sigma_noise:g}"
+            f"{self.study}{sensor}__k{self.params.k:g}__s{self.params.sigma_noise:g}"
             f"__g{self.first:05d}-{self.last - 1:05d}.parquet"
         )
 
@@ -62,20 +64,41 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
     """Every task of the experiment, in a fixed order."""
     tasks = []
     for study in experiment.studies:
-        for k, sigma in study.regimes:
-            params = experiment.params.with_(k=k, sigma_noise=sigma)
-            for first in range(0, study.grids, study.block):
-                last = min(first + study.block, study.grids)
-                tasks.append(
-                    Task(study.name, study.role, params, study.seed, first, last, study.policies)
-                )
+        sensors = study.sensors or (experiment.params.sensor,)
+        for sensor in sensors:
+            policies = tuple(p for p in study.policies if applies_under(p, sensor))
+            if not policies:
+                continue
+            for k, sigma in study.regimes:
+                params = experiment.params.with_(k=k, sigma_noise=sigma, sensor=sensor)
+                for first in range(0, study.grids, study.block):
+                    last = min(first + study.block, study.grids)
+                    tasks.append(
+                        Task(
+                            study.name,
+                            study.role,
+                            params,
+                            study.seed,
+                            first,
+                            last,
+                            policies,
+                            study.calibration,
+                        )  # fmt: skip
+                    )
     return tasks
 
 
 def run_task(task: Task) -> pd.DataFrame:
     """Run one task: its rows as a DataFrame with the study columns in front."""
-    rows = episode_rows(task.params, task.policies, task.seed, range(task.first, task.last))
-    frame = pd.DataFrame(rows, columns=list(EPISODE_COLUMNS))
+    rows = episode_rows(
+        task.params,
+        task.policies,
+        task.seed,
+        range(task.first, task.last),
+        calibration=task.calibration,
+    )
+    columns = list(EPISODE_COLUMNS) + (list(CALIBRATION_COLUMNS) if task.calibration else [])
+    frame = pd.DataFrame(rows, columns=columns)
     frame.insert(0, "study", task.study)
     frame.insert(1, "role", task.role)
     frame.insert(2, "seed", task.seed)
@@ -327,8 +350,13 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
             "sigma_noise": list(s.sigma_noise),
             "policies": [p.key for p in s.policies],
         }
-        if s.pairs is not None:  # only then: manifests of product-form studies stay as they were
+        # only when set: manifests of earlier studies stay as they were
+        if s.pairs is not None:
             entry["regimes"] = [list(pair) for pair in s.pairs]
+        if s.sensors is not None:
+            entry["sensors"] = list(s.sensors)
+        if s.calibration:
+            entry["calibration"] = True
         studies.append(entry)
     return {
         "name": experiment.name,
@@ -345,6 +373,9 @@ def load_episodes(out: str | Path) -> pd.DataFrame:
     if not shards:
         raise TouchdownError(f"{out} holds no episode shards (run an experiment into it first)")
     frame = pd.concat([pd.read_parquet(p) for p in shards], ignore_index=True)
+    if "sensor" not in frame:  # shards written before sensor models were pluggable
+        frame.insert(frame.columns.get_loc("sigma_noise") + 1, "sensor", "designed")
+    frame["sensor"] = frame["sensor"].fillna("designed")
     return frame.sort_values(
-        ["study", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
+        ["study", "sensor", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
     ).reset_index(drop=True)

@@ -386,3 +386,35 @@ def test_box_rock_on_a_tilted_plane_shows_in_every_pad_that_covers_it():
     assert np.all(np.abs(hazard.roughness_m[covers] - h) <= worth)
     assert np.all(hazard.roughness_m[~covers] <= 1e-9)
     assert np.all(np.abs(hazard.slope_deg[~covers] - 6.0) <= 0.01)
+
+
+def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
+    from touchdown.experiments.runner import load_episodes, plan_tasks, run_experiment
+
+    exp = parse_experiment(
+        {
+            "name": "phys",
+            "params": {"rows": 8, "cols": 8, "z0": 8, "z_upd": 6},
+            "study": [
+                {
+                    "name": "physical",
+                    "grids": 2,
+                    "k": [15],
+                    "sensors": ["designed", "gaussian"],
+                    "terrain": "lunar",
+                    "terrain_params": {"rock_abundance": 0.05},
+                    "policies": ["mean", "oracle-exact"],
+                }
+            ],
+        },
+        "t",
+    )
+    names = [t.shard_name for t in plan_tasks(exp)]
+    assert all("__lunar__" in n for n in names) and len(set(names)) == 2
+    run_experiment(exp, tmp_path / "out", workers=1, executor="serial")
+    rows = load_episodes(tmp_path / "out")
+    assert set(rows["terrain"]) == {"lunar"} and set(rows["sensor"]) == {"designed", "gaussian"}
+    drawn = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.05)
+    one = rows[(rows.grid == 1) & (rows.policy == "oracle-exact")]
+    assert np.allclose(one["sigma_noise"], drawn.sigma_noise)
+    assert np.allclose(one["landing_value"], one["oracle_value"])

@@ -51,8 +51,10 @@ class Task:
     def shard_name(self) -> str:
         """The shard file's name (unique per task; the sensor is named unless designed)."""
         sensor = "" if self.params.sensor == "designed" else f"__{self.params.sensor}"
+        # A physical terrain sets σ_noise per grid, so its shards name the terrain instead.
+        noise = f"s{self.params.sigma_noise:g}" if self.terrain == "smooth" else self.terrain
         return (
-            f"{self.study}{sensor}__k{self.params.k:g}__s{self.params.sigma_noise:g}"
+            f"{self.study}{sensor}__k{self.params.k:g}__{noise}"
             f"__g{self.first:05d}-{self.last - 1:05d}.parquet"
         )
 

@@ -418,3 +418,18 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
     one = rows[(rows.grid == 1) & (rows.policy == "oracle-exact")]
     assert np.allclose(one["sigma_noise"], drawn.sigma_noise)
     assert np.allclose(one["landing_value"], one["oracle_value"])
+
+
+def test_the_gym_environment_lands_on_lunar_terrain():
+    from touchdown.env import SiteSelectionEnv
+
+    env = SiteSelectionEnv(generator="lunar", rows=8, cols=8, z0=8, z_upd=6)
+    obs, _ = env.reset(seed=3)
+    drawn = make_terrain(Params(rows=8, cols=8, z0=8, z_upd=6), 3, 0, generator="lunar")
+    assert np.array_equal(env.terrain.truth, drawn.truth)
+    assert env.episode_params.sigma_noise == pytest.approx(drawn.sigma_noise)
+    assert np.allclose(obs["sigma"], drawn.sigma_noise)
+    done = False
+    while not done:
+        obs, reward, done, _, info = env.step(4)
+    assert info["landing_value"] == pytest.approx(drawn.truth[env.params.start_cell])

@@ -49,7 +49,9 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
 
     Keyword arguments are the fields of :class:`touchdown.params.Params` (e.g. ``rows=20,
     k=4.0``), plus ``prior`` and ``refinement``, the names of the registered terrain
-    generators (§2) used when no terrain is given to :meth:`reset`.
+    generators (§2) used when no terrain is given to :meth:`reset`, or ``generator``, a
+    whole-terrain generator (``"lunar"``: DEM terrains, σ_noise from each terrain unless
+    given) used instead of them.
 
     Spaces:
         action: ``Discrete(5)`` in SPEC order: up, down, left, right, none (§1).
@@ -69,6 +71,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         render_mode: str | None = None,
         prior: str = "smooth",
         refinement: str = "gaussian",
+        generator: str | None = None,
         **params: Any,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -83,6 +86,8 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.render_mode = render_mode
         self.prior = prior
         self.refinement = refinement
+        #: Whole-terrain generator (e.g. ``"lunar"``) used instead of prior + refinement.
+        self.generator = generator
         rows, cols = self.params.shape
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict(
@@ -133,7 +138,12 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         terrain = options.get("terrain")
         if terrain is None:
             terrain = make_terrain(
-                self.params, self._base_seed, self._grid, self.prior, self.refinement
+                self.params,
+                self._base_seed,
+                self._grid,
+                self.prior,
+                self.refinement,
+                generator=self.generator,
             )
             self.grid = self._grid
             self._grid += 1

@@ -356,13 +356,15 @@ def test_terrain_command_writes_what_the_lunar_generator_draws(tmp_path, capsys)
         (["--rows", 4], "--rows comes from the DEM"),
         (["--generator", "lunar"], "either --dem or --generator"),
         (["--save-dem", "x.tif"], "--save-dem is for --generator lunar"),
+        (["--seed", 3], "--seed does not apply to --dem"),
+        (["--cell-size", 0.8], "too few to fit a plane"),
     ],
 )
 def test_bad_dem_options_are_one_line(tmp_path, capsys, extra, words):
     tif = tmp_path / "dem.tif"
     write_tif(tif, np.zeros((40, 40)), from_origin(0, 20, 0.5, 0.5))
     out = tmp_path / "t.npz"
-    code, _, err = run(capsys, "terrain", "--dem", tif, "--out", out, "--seed", 1, *extra)
+    code, _, err = run(capsys, "terrain", "--dem", tif, "--out", out, *extra)
     assert code == 2 and err.count("\n") == 1 and words in err
     assert not out.exists()
 

@@ -56,19 +56,21 @@ def dem_options(fn: F) -> F:
             default=None,
             help="Whole-terrain generator (smooth, lunar); lunar draws a synthetic DEM.",
         ),
-        click.option("--cell-size", type=positive, default=None, help="Grid cell size (m, 4)."),
+        click.option(
+            "--cell-size", type=positive, default=None, help="Grid cell size in metres [4]."
+        ),
         click.option(
             "--orbital-gsd",
             type=positive,
             default=None,
-            help="Orbital ground sample distance behind the prior (m, 1).",
+            help="Orbital ground sample distance behind the prior, metres [1].",
         ),
         click.option(
             "--pixel-size",
             type=positive,
             default=None,
-            help="DEM pixel size (m): for --dem files without a geotransform; for lunar, the "
-            "synthetic DEM's pixel (0.2).",
+            help="DEM pixel size in metres: for --dem files without a geotransform; for "
+            "lunar, the synthetic DEM's pixel [0.2].",
         ),
         click.option(
             "--save-dem",
@@ -123,6 +125,8 @@ def dem_command(
     if args.dem is not None:
         if args.save_dem is not None:
             raise TouchdownError("--save-dem is for --generator lunar (the DEM is already a file)")
+        if seed is not None:
+            raise TouchdownError("--seed does not apply to --dem (the DEM is the terrain)")
         for name in ("rows", "cols"):
             if name in explicit:
                 raise TouchdownError(f"--{name} comes from the DEM with --dem; drop it")

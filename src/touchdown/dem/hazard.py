@@ -77,6 +77,11 @@ def assess(dem: Array, pixel: float, cell: float, pad: float | None = None) -> H
             f"the DEM ({dem.shape[0]}x{dem.shape[1]} pixels of {pixel:g} m) is smaller than "
             f"one {cell:g} m cell"
         )
+    if pad < 2.0 * pixel:
+        raise TouchdownError(
+            f"the {pad:g} m pad spans fewer than two {pixel:g} m pixels, too few to fit a plane "
+            "(use a finer DEM or a larger cell)"
+        )
     radius = pad / 2.0
     yi, yo, yin = _axis(rows, dem.shape[0], pixel, cell, radius)
     xi, xo, xin = _axis(cols, dem.shape[1], pixel, cell, radius)

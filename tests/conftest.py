@@ -35,14 +35,16 @@ def brute_move(cell, action, shape):
 
 
 def brute_step_toward(cell, target, shape):
-    """SPEC §5: the first action (in SPEC order) with the smallest squared distance."""
-    best, best_d2 = None, None
+    """SPEC §5: the action with the smallest squared distance; `none` wins every tie it is
+    part of, other ties go to the first action in SPEC order.
+    """
+    d2 = []
     for a in range(5):
         ni, nj = brute_move(cell, a, shape)
-        d2 = (ni - target[0]) ** 2 + (nj - target[1]) ** 2
-        if best_d2 is None or d2 < best_d2:
-            best, best_d2 = a, d2
-    return best
+        d2.append((ni - target[0]) ** 2 + (nj - target[1]) ** 2)
+    if d2[4] == min(d2):
+        return 4
+    return d2.index(min(d2))
 
 
 def brute_schedule(z, z_upd, k):

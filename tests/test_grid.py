@@ -79,21 +79,18 @@ def test_step_toward_ties_go_to_the_first_action():
     assert step_toward((3, 3), (3, 3), shape) == NONE
 
 
-def test_saturated_move_that_ties_none_wins_by_order():
-    # At the top edge on the target, a saturated 'up' stays put: it ties 'none' at distance 0
-    # and comes first in the order, so SPEC §5 picks 'up' (which still costs c_move).
+def test_none_wins_every_tie_it_is_part_of():
+    # On the target at an edge a saturated move stays put and ties 'none' at distance 0:
+    # SPEC §5 gives the tie to 'none', so the lander holds without paying c_move.
     shape = (4, 5)
-    assert step_toward((0, 2), (0, 2), shape) == UP
-    # Bottom edge: 'down' saturates and ties 'none'; 'down' is earlier.
-    assert step_toward((3, 2), (3, 2), shape) == DOWN
-    # Left edge, not on top/bottom: 'left' saturates and ties 'none'.
-    assert step_toward((2, 0), (2, 0), shape) == LEFT
-    # Right edge only: 'right' ties 'none' and wins.
-    assert step_toward((1, 4), (1, 4), shape) == RIGHT
-    # Interior: only 'none' reaches distance 0.
-    assert step_toward((1, 2), (1, 2), shape) == NONE
-    # 1x1 grid: every move saturates; 'up' is first.
-    assert step_toward((0, 0), (0, 0), (1, 1)) == UP
+    for cell in [(0, 2), (3, 2), (2, 0), (1, 4), (0, 0), (3, 4), (1, 2)]:
+        assert step_toward(cell, cell, shape) == NONE, cell
+        assert step_toward_table(cell, shape)[cell] == NONE, cell
+    # 1x1 grid: every move saturates and ties 'none'.
+    assert step_toward((0, 0), (0, 0), (1, 1)) == NONE
+    # Off the target a saturated move never ties the best move: the edge changes nothing.
+    assert step_toward((0, 2), (2, 2), shape) == DOWN
+    assert step_toward((0, 0), (0, 3), shape) == RIGHT
 
 
 @pytest.mark.parametrize("shape", SHAPES)

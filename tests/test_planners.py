@@ -275,18 +275,19 @@ def test_greedy_on_a_hand_made_terrain():
     assert record.landing_value == pytest.approx(5.0 - 0.01)
 
 
-def test_greedy_on_an_edge_target_keeps_pushing_into_the_edge():
-    # SPEC §5 taken literally: on a target at the right edge, the saturated 'right' ties
-    # 'none' at distance 0 and comes first, so greedy keeps choosing it, and each costs c_move.
+def test_greedy_on_an_edge_target_holds():
+    # SPEC §5: on a target at the right edge the saturated 'right' ties 'none' at distance 0
+    # and 'none' wins the tie, so greedy walks there once and then holds for free.
     prior = np.zeros((5, 5))
     prior[2, 4] = 5.0
     terrain = Terrain(prior=prior, refinement=np.zeros((5, 5)))
     params = Params(rows=5, cols=5, z0=4)
     record = run_episode("mean", terrain, params)
-    assert record.action_names == ["right"] * 4
+    assert record.action_names == ["right", "right", "none", "none"]
     assert record.landing_cell == (2, 4)
-    assert record.landing_value == pytest.approx(5.0 - 4 * 0.01)
-    # oracle-exact holds once there, so it pays only the distance.
+    assert record.lateral_moves == 2
+    assert record.landing_value == pytest.approx(5.0 - 2 * 0.01)
+    # oracle-exact reaches the same optimum the same way.
     assert run_episode("oracle-exact", terrain, params).landing_value == pytest.approx(4.98)
 
 

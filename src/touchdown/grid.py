@@ -119,8 +119,10 @@ def reachable_mask(cell: tuple[int, int], z: int, shape: tuple[int, int]) -> NDA
 def step_toward_table(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[np.int8]:
     """a(c) for every target c: the action whose next cell is nearest to c (§5). Cached.
 
-    Nearest is by squared Euclidean distance; the first action in SPEC order wins a tie
-    (``argmin`` returns the first minimum). Saturated moves are included as they are.
+    Nearest is by squared Euclidean distance. Ties: ``none`` wins every tie it is part of
+    (so on its target the lander holds instead of paying c_move for a saturated move into
+    the edge); other ties go to the first action in SPEC order (``argmin`` returns the first
+    minimum). Saturated moves are included as they are.
     """
     ii = np.arange(shape[0], dtype=np.int64)
     jj = np.arange(shape[1], dtype=np.int64)
@@ -129,12 +131,13 @@ def step_toward_table(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[
         ni, nj = move(cell, a, shape)
         d2[a] = (ii[:, None] - ni) ** 2 + (jj[None, :] - nj) ** 2
     out = np.argmin(d2, axis=0).astype(np.int8)
+    out[d2[NONE] == d2.min(axis=0)] = NONE
     out.setflags(write=False)
     return out
 
 
 def step_toward(cell: tuple[int, int], target: tuple[int, int], shape: tuple[int, int]) -> int:
-    """The one-step action toward ``target`` (§5), in SPEC tie-break order."""
+    """The one-step action toward ``target`` (§5): ``none`` on the target, else the nearest."""
     return int(step_toward_table(cell, shape)[target])
 
 

@@ -35,7 +35,8 @@ PARAMS = dict(
     prior_smoothing=2.0,
 )
 SEED = 2024
-GRIDS = (0, 1, 2)
+# grids 3 and 6 land on the edge and hold there (the `none` tie rule of SPEC §5)
+GRIDS = (0, 1, 2, 3, 6)
 POLICIES = (
     "mean",
     "entropic-cell:explore",
@@ -55,7 +56,9 @@ def step_toward(c, t, n_r, n_c):
         (move(c, a, n_r, n_c)[0] - t[0]) ** 2 + (move(c, a, n_r, n_c)[1] - t[1]) ** 2
         for a in range(5)
     ]
-    return d2.index(min(d2))  # first minimum = first action in SPEC order
+    if d2[4] == min(d2):
+        return 4  # `none` wins every tie it is part of (SPEC §5)
+    return d2.index(min(d2))  # other ties: first minimum = first action in SPEC order
 
 
 def w(z, p):

@@ -54,40 +54,20 @@ def _move(cell: int, action: int, rows: int, cols: int) -> int:
 
 @njit(cache=True)
 def _step_toward(cell: int, target: int, rows: int, cols: int) -> int:
-    """The action whose next cell is nearest (squared Euclidean) to ``target``; first wins (§5).
+    """The action whose next cell is nearest (squared Euclidean) to ``target`` (§5).
 
-    Closed form of that argmin: off the target, the move along the axis of the larger offset
-    (rows first on a tie: up/down precede left/right); on the target, the first saturated
-    move if the cell is on an edge, else ``none``.
+    Closed form of that argmin with the tie rule of §5 (``none`` wins every tie it is part
+    of, other ties in action order): on the target, ``none`` (a saturated move only ties it);
+    off the target, the move along the axis of the larger offset (rows first on a tie:
+    up/down precede left/right), which strictly beats ``none``.
     """
     di = target // cols - cell // cols
     dj = target % cols - cell % cols
     if di == 0 and dj == 0:
-        i = cell // cols
-        j = cell % cols
-        if i == 0:
-            return 0
-        if i == rows - 1:
-            return 1
-        if j == 0:
-            return 2
-        if j == cols - 1:
-            return 3
         return _NONE
     if abs(di) >= abs(dj):
         return 0 if di < 0 else 1
     return 2 if dj < 0 else 3
-
-
-@njit(cache=True)
-def _holds_laterally(cell: int, rows: int, cols: int) -> bool:
-    """Whether the step toward a cell from itself is a saturated (costly) move: it is on an edge.
-
-    The first action in order whose next cell is the cell itself wins the tie of §5.
-    """
-    i = cell // cols
-    j = cell % cols
-    return i == 0 or i == rows - 1 or j == 0 or j == cols - 1
 
 
 @njit(cache=True)
@@ -356,10 +336,8 @@ def search_frozen(
             if target < 0:
                 target = _frozen_target(score, cell, alt, rows, cols, lam)
                 memo_target[key] = target
-            walk = abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
-            lateral += walk
-            if _holds_laterally(target, rows, cols):
-                lateral += alt - walk
+            # the walk to the target, then ``none`` on it (§5): one lateral move per step
+            lateral += abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
             cell = target
         g = value[cell] - c_move * lateral
         for k in range(depth):

@@ -7,13 +7,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import logsumexp
 
 
 def certainty_equivalent(
     values: ArrayLike, beta: float, axis: int | None = None
 ) -> NDArray[np.float64] | float:
     """CE_β = −(1/β)·log((1/N)·Σ e^(−β v)), by log-sum-exp so it never overflows (§7)."""
+    from scipy.special import logsumexp  # imported on first use: scipy is slow to import
+
     v = np.asarray(values, dtype=np.float64)
     n = v.shape[axis] if axis is not None else v.size
     ce = -(logsumexp(-beta * v, axis=axis) - math.log(n)) / beta

@@ -200,11 +200,20 @@ HEURISTIC_POLICIES: tuple[str, ...] = (
 )
 
 # The UCT baselines of SPEC §6 (touchdown.mcts imports the model, never this module's users).
-from touchdown.mcts import VARIANTS as _MCTS_VARIANTS  # noqa: E402
-from touchdown.mcts import build_mcts_policy as _build_mcts_policy  # noqa: E402
+# Their names are registered here; the compiled search (and numba) is imported when the
+# first one is built.
+from touchdown.mcts.settings import VARIANTS as _MCTS_VARIANTS  # noqa: E402
+
+
+def _build_mcts(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``mcts-<variant>`` (imports the compiled search on first use)."""
+    from touchdown.mcts.policies import build_mcts_policy
+
+    return build_mcts_policy(spec, params, terrain)
+
 
 for _variant in _MCTS_VARIANTS:
-    register_policy(f"mcts-{_variant}", _build_mcts_policy)
+    register_policy(f"mcts-{_variant}", _build_mcts)
 
 #: The five MCTS policies of the paper's figures (SPEC §6, §8).
 MCTS_POLICIES: tuple[str, ...] = (

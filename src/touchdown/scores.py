@@ -16,7 +16,6 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import ndtri
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
@@ -56,6 +55,8 @@ def get_score(name: str) -> Score:
 @lru_cache(maxsize=256)
 def cvar_coefficient(alpha: float) -> float:
     """k(α) = φ(Φ⁻¹(α))/α of the Gaussian lower-tail CVaR (§4)."""
+    from scipy.special import ndtri  # imported on first use: scipy is slow to import
+
     z = float(ndtri(alpha))
     return math.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi) / alpha
 

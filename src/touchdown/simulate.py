@@ -29,6 +29,8 @@ class EpisodeRecord:
         landing_cell: Where the lander touched down.
         landing_value: v = Y(landing) − c_move × lateral_moves (§1).
         lateral_moves: Number of lateral actions, saturated ones included.
+        load_seconds: Wall time of building the policy (loading compiled kernels included),
+            kept out of ``step_seconds``; 0 for a policy object built by the caller.
 
     """
 
@@ -40,6 +42,7 @@ class EpisodeRecord:
     landing_cell: tuple[int, int]
     landing_value: float
     lateral_moves: int
+    load_seconds: float = 0.0
 
     @property
     def action_names(self) -> list[str]:
@@ -57,6 +60,7 @@ class EpisodeRecord:
             "path": [list(c) for c in self.path],
             "targets": [None if t is None else list(t) for t in self.targets],
             "step_seconds": list(self.step_seconds),
+            "load_seconds": self.load_seconds,
         }
 
 
@@ -78,10 +82,13 @@ def run_episode(
     ``policy`` is a spec (built here for this terrain) or a ready policy object. ``params``
     must match the terrain's shape (see :meth:`Terrain.params_for`).
     """
+    load_seconds = 0.0
     if isinstance(policy, (PolicySpec, str)):
         spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
         name = spec.key
+        t0 = time.perf_counter()
         agent = build_policy(spec, params, terrain)
+        load_seconds = time.perf_counter() - t0
     else:
         name = getattr(policy, "name", type(policy).__name__)
         agent = policy
@@ -123,6 +130,7 @@ def run_episode(
         landing_cell=cell,
         landing_value=landing_value(terrain, cell, lateral, params.c_move),
         lateral_moves=lateral,
+        load_seconds=load_seconds,
     )
 
 

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from touchdown.errors import TouchdownError
 from touchdown.files import atomic_write
@@ -51,6 +50,8 @@ def smooth_prior(rng: np.random.Generator, params: Params) -> Array:
     """White noise, Gaussian-smoothed (σ = prior_smoothing, mode reflect), rescaled to
     [prior_min, prior_max] (§2).
     """
+    from scipy import ndimage  # imported on first use: scipy is slow to import
+
     noise = rng.standard_normal(params.shape)
     field = ndimage.gaussian_filter(noise, sigma=params.prior_smoothing, mode="reflect")
     lo, hi = float(field.min()), float(field.max())

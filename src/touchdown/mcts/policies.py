@@ -98,6 +98,31 @@ def footprint_spans(
     return as_int(ptr), as_int(all_di), as_int(all_lo), as_int(all_hi)
 
 
+#: Kernels already loaded (or compiled) in this process, by variant family.
+_LOADED: set[str] = set()
+
+
+def load_kernels(variant: str) -> None:
+    """Load (or compile) the compiled search ``variant`` uses, once per process (SPEC §7).
+
+    numba loads a kernel from its on-disk cache at its first call; doing that here, on a
+    3 × 3 problem with the argument types of a real decision, keeps the load out of the
+    first decision's wall time. ``blackbox`` loads both of its kernels.
+    """
+    family = "blackbox" if variant == "blackbox" else "frozen"
+    if family in _LOADED:
+        return
+    _LOADED.add(family)
+    params = Params(rows=3, cols=3, z0=2, z_upd=2)
+    terrain = Terrain(prior=np.zeros((3, 3)), refinement=np.ones((3, 3)))
+    belief = Belief.initial(terrain, params)
+    scores = ("mean", "entropic-max") if family == "blackbox" else ("mean",)
+    for score in scores:
+        settings = MCTSSettings(iterations=3, rollout_score=score)
+        policy = MCTSPolicy(variant, params, terrain, settings, load=False)
+        policy.search(belief, params.start_cell, params.z0)
+
+
 class MCTSPolicy:
     """A UCT baseline of §6: a fresh tree per decision, searched to touchdown.
 
@@ -107,6 +132,8 @@ class MCTSPolicy:
     value; ``oracle`` uses Y for both; ``blackbox`` senses its simulated belief with the true
     refinement (§3) after every simulated step, rolls out greedily on ``settings.rollout_score``
     of that belief and values a landing by Y. ``last_result`` holds the last root statistics.
+    Building the policy loads its compiled kernels (:func:`load_kernels`) unless ``load`` is
+    false, so a decision's wall time is the search alone.
     """
 
     def __init__(
@@ -115,6 +142,7 @@ class MCTSPolicy:
         params: Params,
         terrain: Terrain | None = None,
         settings: MCTSSettings | None = None,
+        load: bool = True,
     ):
         if variant not in VARIANTS:
             raise TouchdownError(f"unknown MCTS variant {variant!r} (known: {', '.join(VARIANTS)})")
@@ -131,6 +159,8 @@ class MCTSPolicy:
             self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
         if variant == "blackbox":
             self._setup_blackbox()
+        if load:
+            load_kernels(variant)
 
     def _setup_blackbox(self) -> None:
         name = self.settings.rollout_score

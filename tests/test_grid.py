@@ -20,6 +20,7 @@ from touchdown.grid import (
     reachable_mask,
     step_toward,
     step_toward_table,
+    step_toward_window,
 )
 
 SHAPES = [(1, 1), (1, 5), (4, 1), (2, 2), (3, 4), (5, 5), (6, 3)]
@@ -105,3 +106,18 @@ def test_l1_distance_and_reachable_against_brute_force(shape, brute):
                 [[brute.l1(cell, (i, j)) <= z for j in range(shape[1])] for i in range(shape[0])]
             )
             np.testing.assert_array_equal(reachable_mask(cell, z, shape), expected)
+
+
+def test_step_toward_window_is_the_table_on_every_window():
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        shape = (int(rng.integers(1, 9)), int(rng.integers(1, 9)))
+        cell = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        r0, r1 = sorted(int(v) for v in rng.integers(0, shape[0] + 1, 2))
+        c0, c1 = sorted(int(v) for v in rng.integers(0, shape[1] + 1, 2))
+        rows, cols = slice(r0, r1), slice(c0, c1)
+        np.testing.assert_array_equal(
+            step_toward_window(cell, rows, cols), step_toward_table(cell, shape)[rows, cols]
+        )
+        for target in itertools.product(range(shape[0]), range(shape[1])):
+            assert step_toward(cell, target, shape) == step_toward_table(cell, shape)[target]

@@ -299,3 +299,37 @@ def test_sensing_feeds_the_planner():
     sense(belief, terrain, (3, 3), 3, params)
     w = schedule(3, 5, 0.0)
     assert belief.mu[3, 3] == pytest.approx(terrain.prior[3, 3] + w * terrain.refinement[3, 3])
+
+
+@pytest.mark.parametrize("explore", [False, True])
+@pytest.mark.parametrize("sensor", ["designed", "gaussian"])
+def test_window_planner_is_the_whole_grid_planner(explore, sensor):
+    # A built-in score is evaluated on R_t's bounding window only; the same function wrapped
+    # (so not recognised as built-in) runs on the whole grid: same target, bit for bit.
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        shape = (int(rng.integers(1, 14)), int(rng.integers(1, 14)))
+        name = SCORE_NAMES[trial % len(SCORE_NAMES)]
+        params = Params(
+            rows=shape[0],
+            cols=shape[1],
+            z0=12,
+            z_upd=8,
+            k=float(rng.choice([0, 4, 15])),
+            lambda_explore=0.3,
+            sensor=sensor,
+            c_move=float(rng.choice([0.0, 0.01])),
+        )
+        cell = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        z = int(rng.integers(1, 13))
+        belief = random_belief(rng, shape, params.sigma_noise, ties=trial % 3 == 0)
+        fn = SCORES[name]
+
+        def wrapped(mu, sigma, reachable, *, beta, alpha, fn=fn):
+            return fn(mu, sigma, reachable, beta=beta, alpha=alpha)
+
+        window = OneStepPlanner(params, name, explore=explore)
+        whole = OneStepPlanner(params, wrapped, explore=explore)
+        assert window.windowed and not whole.windowed
+        assert window.act(belief, cell, z) == whole.act(belief, cell, z)
+        assert window.last_target == whole.last_target, (name, shape, cell, z)

@@ -81,13 +81,13 @@ def footprint_window(
 def footprint_sum(
     values: NDArray[np.float64], cell: tuple[int, int], z: float, theta: float
 ) -> float:
-    """Σ of ``values`` over the footprint F(cell, z) (§3), as one dot product on its window."""
-    half, _, weights = footprint_disk(z, theta, max(values.shape) - 1)
-    i, j = cell
-    i0, i1 = max(i - half, 0), min(i + half + 1, values.shape[0])
-    j0, j1 = max(j - half, 0), min(j + half + 1, values.shape[1])
-    window = weights[i0 - i + half : i1 - i + half, j0 - j + half : j1 - j + half]
-    return float(np.vdot(values[i0:i1, j0:j1], window))
+    """Σ of ``values`` over the footprint F(cell, z) (§3).
+
+    The cells are summed in row-major order by numpy's pairwise summation of a contiguous
+    vector (``ndarray.sum``), an order the compiled engine reproduces exactly.
+    """
+    rows, cols, mask = footprint_window(cell, z, theta, (values.shape[0], values.shape[1]))
+    return float(values[rows, cols][mask].sum())
 
 
 def footprint_mask(
@@ -136,9 +136,50 @@ def step_toward_table(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[
     return out
 
 
+def step_toward_window(cell: tuple[int, int], rows: slice, cols: slice) -> NDArray[np.int8]:
+    """a(c) for every target c in the window ``[rows, cols]`` (§5), by its closed form.
+
+    On the target ``none`` (a saturated move only ties it, and ``none`` wins such ties); off
+    it, the move along the axis of the larger offset, up/down first on a tie (that move is
+    never saturated and strictly beats every other action). Equal to
+    :func:`step_toward_table` on the window, at the cost of the window.
+    """
+    di = np.arange(rows.start, rows.stop, dtype=np.int64)[:, None] - cell[0]
+    dj = np.arange(cols.start, cols.stop, dtype=np.int64)[None, :] - cell[1]
+    vertical = np.where(di < 0, UP, DOWN)
+    lateral = np.where(dj < 0, LEFT, RIGHT)
+    out = np.where(np.abs(di) >= np.abs(dj), vertical, lateral).astype(np.int8)
+    out[(di == 0) & (dj == 0)] = NONE
+    return out
+
+
 def step_toward(cell: tuple[int, int], target: tuple[int, int], shape: tuple[int, int]) -> int:
-    """The one-step action toward ``target`` (§5): ``none`` on the target, else the nearest."""
-    return int(step_toward_table(cell, shape)[target])
+    """The one-step action toward ``target`` (§5): ``none`` on the target, else the move along
+    the axis of the larger offset (up/down first on a tie); equal to :func:`step_toward_table`.
+    """
+    di = target[0] - cell[0]
+    dj = target[1] - cell[1]
+    if di == 0 and dj == 0:
+        return NONE
+    if abs(di) >= abs(dj):
+        return UP if di < 0 else DOWN
+    return LEFT if dj < 0 else RIGHT
+
+
+def reachable_window(cell: tuple[int, int], z: int, shape: tuple[int, int]) -> tuple[slice, slice]:
+    """The bounding window of R_t (the L1 diamond of radius ``z`` about ``cell``, §5)."""
+    i, j = cell
+    return (
+        slice(max(i - z, 0), min(i + z + 1, shape[0])),
+        slice(max(j - z, 0), min(j + z + 1, shape[1])),
+    )
+
+
+def l1_window(cell: tuple[int, int], rows: slice, cols: slice) -> NDArray[np.float64]:
+    """d(c) = |c_i − i| + |c_j − j| over the window ``[rows, cols]``, as float64 (§5)."""
+    di = np.abs(np.arange(rows.start, rows.stop, dtype=np.float64) - cell[0])
+    dj = np.abs(np.arange(cols.start, cols.stop, dtype=np.float64) - cell[1])
+    return di[:, None] + dj[None, :]
 
 
 def unravel(flat: int, shape: tuple[int, int]) -> tuple[int, int]:

@@ -15,14 +15,19 @@ from numpy.typing import NDArray
 from touchdown.grid import (
     ACTIONS,
     NONE,
-    footprint_sum,
+    footprint_disk,
+    footprint_window,
     l1_distance,
+    l1_window,
     move,
+    reachable_window,
+    step_toward,
     step_toward_table,
+    step_toward_window,
     unravel,
 )
 from touchdown.params import Params
-from touchdown.scores import Score, get_score
+from touchdown.scores import BUILTIN_SCORES, Score, get_score
 from touchdown.sensing import Belief
 from touchdown.sensors import Sensor, sensor_for
 from touchdown.terrain import Terrain
@@ -47,23 +52,63 @@ def exploration_gain(
 
     G_t(a) = Σ over c in F(T(s, a), z − 1) of (σ_t(c) − σ'_{z−1}(c))·μ_t(c), σ' the σ the
     sensor model predicts after one look at z − 1 (§10; for ``designed`` the paper's
-    max(0, σ_t(c) − σ_new(z − 1))).
+    max(0, σ_t(c) − σ_new(z − 1))). Only the window holding the five footprints is read; each
+    footprint is summed as :func:`touchdown.grid.footprint_sum` does.
     """
     sensor = sensor_for(params) if sensor is None else sensor
     gains = np.zeros(len(ACTIONS))
     z_next = z - 1
-    value = belief.sigma - sensor.predicted_sigma(belief.sigma, z_next)
+    shape = (belief.mu.shape[0], belief.mu.shape[1])
+    half, _, _ = footprint_disk(z_next, params.theta, max(shape) - 1)
+    rows, cols = reachable_window(cell, half + 1, shape)  # holds F(T(s, a), z − 1) for all a
+    sigma = belief.sigma[rows, cols]
+    value = sigma - sensor.predicted_sigma(sigma, z_next)
     if not np.any(value):
         return gains  # the look would refine nothing: every gain is zero
-    value *= belief.mu
-    shape = (belief.mu.shape[0], belief.mu.shape[1])
+    value *= belief.mu[rows, cols]
     seen: dict[tuple[int, int], float] = {}
     for a in range(len(ACTIONS)):
         nxt = move(cell, a, shape)
         if nxt not in seen:
-            seen[nxt] = footprint_sum(value, nxt, z_next, params.theta)
+            f_rows, f_cols, inside = footprint_window(nxt, z_next, params.theta, shape)
+            local = value[
+                f_rows.start - rows.start : f_rows.stop - rows.start,
+                f_cols.start - cols.start : f_cols.stop - cols.start,
+            ]
+            seen[nxt] = float(local[inside].sum())
         gains[a] = seen[nxt]
     return gains
+
+
+def window_objective(
+    score: Score,
+    belief: Belief,
+    cell: tuple[int, int],
+    z: int,
+    params: Params,
+    explore: bool,
+    sensor: Sensor | None = None,
+) -> tuple[Array, slice, slice]:
+    """S_t(c) on the bounding window of R_t, −inf outside R_t (§5): ``(objective, rows, cols)``.
+
+    S_t(c) = ρ(c) − λ_travel·d_t(c), plus λ_explore·G_t(a(c)) when exploring. The score sees
+    the window's μ, σ and reachable mask, which hold every cell of R_t (a score of §4 is
+    elementwise apart from its reductions over R_t), so the work is that of R_t, not the grid.
+    """
+    shape = (belief.mu.shape[0], belief.mu.shape[1])
+    rows, cols = reachable_window(cell, z, shape)
+    dist = l1_window(cell, rows, cols)
+    reachable = dist <= z
+    mu = belief.mu[rows, cols]
+    sigma = belief.sigma[rows, cols]
+    values = score(mu, sigma, reachable, beta=params.beta, alpha=params.alpha)
+    objective = values - params.travel_weight * dist
+    if explore and params.lambda_explore != 0.0:
+        gains = exploration_gain(belief, cell, z, params, sensor)
+        if np.any(gains):
+            toward = step_toward_window(cell, rows, cols)
+            objective = objective + params.lambda_explore * gains[toward]
+    return np.where(reachable, objective, -np.inf), rows, cols
 
 
 def target_objective(
@@ -75,9 +120,10 @@ def target_objective(
     explore: bool,
     sensor: Sensor | None = None,
 ) -> Array:
-    """S_t(c) over the grid, −inf outside R_t (§5).
+    """S_t(c) over the whole grid, −inf outside R_t (§5), for scores that need the grid.
 
-    S_t(c) = ρ(c) − λ_travel·d_t(c), plus λ_explore·G_t(a(c)) when exploring.
+    S_t(c) = ρ(c) − λ_travel·d_t(c), plus λ_explore·G_t(a(c)) when exploring. A score not
+    built into §4 (e.g. one that returns a fixed map of the grid) is called on whole arrays.
     """
     shape = (belief.mu.shape[0], belief.mu.shape[1])
     dist = l1_distance(cell, shape)
@@ -94,26 +140,37 @@ def target_objective(
 class OneStepPlanner:
     """Greedy (``explore=False``) or exploratory (``explore=True``) one-step planner (§5).
 
-    The target is the first row-major maximiser of :func:`target_objective`; the action is
-    the step toward it.
+    The target is the first row-major maximiser of the objective over R_t; the action is the
+    step toward it. A built-in score of §4 is evaluated on R_t's bounding window only
+    (:func:`window_objective`); any other score on the whole grid (:func:`target_objective`).
     """
 
     def __init__(self, params: Params, score: str | Score = "mean", explore: bool = False):
         self.params = params
         self.score: Score = get_score(score) if isinstance(score, str) else score
+        self.windowed = self.score in BUILTIN_SCORES
         self.explore = explore
         self.sensor = sensor_for(params)
         self.last_target: int | None = None
 
     def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
         """Target the best reachable cell and step toward it."""
-        objective = target_objective(
-            self.score, belief, cell, z, self.params, self.explore, self.sensor
-        )
-        target = int(np.argmax(objective))
-        self.last_target = target
         shape = (belief.mu.shape[0], belief.mu.shape[1])
-        return int(step_toward_table(cell, shape).flat[target])
+        if self.windowed:
+            objective, rows, cols = window_objective(
+                self.score, belief, cell, z, self.params, self.explore, self.sensor
+            )
+            # the window is a rectangle of the grid: its row-major order is the grid's
+            k = int(np.argmax(objective))
+            width = cols.stop - cols.start
+            target = (rows.start + k // width) * shape[1] + cols.start + k % width
+        else:
+            objective = target_objective(
+                self.score, belief, cell, z, self.params, self.explore, self.sensor
+            )
+            target = int(np.argmax(objective))
+        self.last_target = target
+        return step_toward(cell, unravel(target, shape), shape)
 
 
 def oracle_exact_target(terrain: Terrain, params: Params) -> tuple[int, float]:
@@ -141,4 +198,4 @@ class OracleExact:
         shape = (belief.mu.shape[0], belief.mu.shape[1])
         if cell == unravel(self.target, shape):
             return NONE
-        return int(step_toward_table(cell, shape).flat[self.target])
+        return step_toward(cell, unravel(self.target, shape), shape)

@@ -94,7 +94,7 @@ def entropic_max(mu: Array, sigma: Array, reachable: Mask, *, beta: float, alpha
 @register_score("entropic-mean")
 def entropic_mean(mu: Array, sigma: Array, reachable: Mask, *, beta: float, alpha: float) -> Array:
     """σ_ref = mean of σ over the reachable set R_t."""
-    ref = float(np.mean(sigma, where=reachable))
+    ref = float(np.mean(sigma[reachable]))  # pairwise sum of R_t in row-major order, / |R_t|
     return entropic(mu, sigma, ref, beta)
 
 
@@ -115,3 +115,8 @@ def cvar(mu: Array, sigma: Array, reachable: Mask, *, beta: float, alpha: float)
 def evar(mu: Array, sigma: Array, reachable: Mask, *, beta: float, alpha: float) -> Array:
     """Gaussian EVaR_α = μ − σ·√(−2 ln α)."""
     return mu - evar_coefficient(alpha) * sigma
+
+
+#: The score functions of §4's table, which are elementwise apart from reductions over R_t
+#: (planners may evaluate them on R_t's bounding window alone).
+BUILTIN_SCORES: frozenset[Score] = frozenset(SCORES.values())

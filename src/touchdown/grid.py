@@ -62,6 +62,27 @@ def footprint_disk(
     return half, disk, weights
 
 
+def footprint_offsets(
+    z_max: int, theta: float, cap: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
+
+    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. Read off
+    :func:`footprint_disk`, so the rule is the one of the native sensing;
+    offsets are at most ``cap`` (beyond the grid from every cell).
+    """
+    ptr = [0]
+    all_di: list[NDArray[np.int64]] = []
+    all_dj: list[NDArray[np.int64]] = []
+    for z in range(z_max + 1):
+        half, disk, _ = footprint_disk(z, theta, cap)
+        ii, jj = np.nonzero(disk)
+        all_di.append((ii - half).astype(np.int64))
+        all_dj.append((jj - half).astype(np.int64))
+        ptr.append(ptr[-1] + len(ii))
+    return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
+
+
 def footprint_window(
     cell: tuple[int, int], z: float, theta: float, shape: tuple[int, int]
 ) -> tuple[slice, slice, NDArray[np.bool_]]:

@@ -254,3 +254,6 @@ MCTS_POLICIES: tuple[str, ...] = (
 )
 #: The paper's 13 policies in its figure order, then the exact oracle (SPEC §8).
 PAPER_POLICIES: tuple[str, ...] = (*HEURISTIC_POLICIES, *MCTS_POLICIES, "oracle-exact")
+#: The builders registered by this module, before any user registration: a name whose
+#: builder is still this one is the built-in policy (the batched engine runs those).
+BUILTIN_BUILDERS: dict[str, Builder] = dict(POLICY_BUILDERS)

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.errors import TouchdownError
-from touchdown.grid import footprint_disk, reachable_mask
+from touchdown.grid import footprint_offsets, reachable_mask
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
@@ -48,27 +48,6 @@ class SearchResult:
     action: int
     q: Array
     visits: NDArray[np.int64]
-
-
-def footprint_offsets(
-    z_max: int, theta: float, cap: int
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
-
-    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. Read off
-    :func:`touchdown.grid.footprint_disk`, so the rule is the one of the native sensing;
-    offsets are at most ``cap`` (beyond the grid from every cell).
-    """
-    ptr = [0]
-    all_di: list[NDArray[np.int64]] = []
-    all_dj: list[NDArray[np.int64]] = []
-    for z in range(z_max + 1):
-        half, disk, _ = footprint_disk(z, theta, cap)
-        ii, jj = np.nonzero(disk)
-        all_di.append((ii - half).astype(np.int64))
-        all_dj.append((jj - half).astype(np.int64))
-        ptr.append(ptr[-1] + len(ii))
-    return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
 
 
 def footprint_spans(

@@ -34,40 +34,18 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-# Action displacements in SPEC §1 order: up, down, left, right, none.
-_DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
-_DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
-_NONE = 4
-
-#: Compiled score kinds of ``mcts-blackbox`` (see :data:`touchdown.mcts.policies.SCORE_KINDS`).
-KIND_MEAN, KIND_LINEAR, KIND_ENTROPIC_CELL = 0, 1, 2
-KIND_ENTROPIC_MAX, KIND_ENTROPIC_MEAN, KIND_ENTROPIC_MIN = 3, 4, 5
-
-
-@njit(cache=True)
-def _move(cell: int, action: int, rows: int, cols: int) -> int:
-    """Motion model T on a flat cell, saturated at the grid edge (§1)."""
-    i = min(max(cell // cols + _DI[action], 0), rows - 1)
-    j = min(max(cell % cols + _DJ[action], 0), cols - 1)
-    return i * cols + j
-
-
-@njit(cache=True)
-def _step_toward(cell: int, target: int, rows: int, cols: int) -> int:
-    """The action whose next cell is nearest (squared Euclidean) to ``target`` (§5).
-
-    Closed form of that argmin with the tie rule of §5 (``none`` wins every tie it is part
-    of, other ties in action order): on the target, ``none`` (a saturated move only ties it);
-    off the target, the move along the axis of the larger offset (rows first on a tie:
-    up/down precede left/right), which strictly beats ``none``.
-    """
-    di = target // cols - cell // cols
-    dj = target % cols - cell % cols
-    if di == 0 and dj == 0:
-        return _NONE
-    if abs(di) >= abs(dj):
-        return 0 if di < 0 else 1
-    return 2 if dj < 0 else 3
+from touchdown.kernels import (  # noqa: F401  (KIND_* are the kinds callers pass)
+    KIND_ENTROPIC_CELL,
+    KIND_ENTROPIC_MAX,
+    KIND_ENTROPIC_MEAN,
+    KIND_ENTROPIC_MIN,
+    KIND_LINEAR,
+    KIND_MEAN,
+)
+from touchdown.kernels import NONE as _NONE
+from touchdown.kernels import cell_score as _cell_score
+from touchdown.kernels import move as _move
+from touchdown.kernels import step_toward as _step_toward
 
 
 @njit(cache=True)
@@ -347,20 +325,6 @@ def search_frozen(
             total[n] += 1.0
             q[n, a] += (g - q[n, a]) / visits[n, a]
     return _root_result(tree)
-
-
-@njit(cache=True)
-def _cell_score(
-    kind: int, mu: float, sigma: float, coef: float, half_beta: float, sigma_ref: float
-) -> float:
-    """ρ(μ, σ) of one cell, in the same floating-point order as :mod:`touchdown.scores`."""
-    if kind == KIND_MEAN:
-        return mu
-    if kind == KIND_LINEAR:
-        return mu - coef * sigma
-    if kind == KIND_ENTROPIC_CELL:
-        return mu - half_beta * sigma * sigma
-    return mu - half_beta * sigma_ref * sigma
 
 
 @njit(cache=True)

@@ -1,0 +1,190 @@
+"""The batched episode engine: closed-form policies over blocks of grids in one compiled
+kernel (:mod:`touchdown.engine.batch`), bit-identical to :func:`touchdown.simulate.run_episode`.
+
+:func:`batch_spec` says whether the engine runs a policy under given parameters (every
+built-in score of SPEC §4, greedy or exploratory; ``decode``; ``oracle-exact``; sensors
+``designed`` and ``gaussian``); :func:`run_batch` runs it on a list of terrains. Anything
+else — a custom score, a re-registered name, an MCTS policy, another sensor — goes through
+``run_episode``, which stays the readable reference.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from touchdown import kernels
+from touchdown.engine import batch
+from touchdown.grid import footprint_offsets
+from touchdown.params import Params
+from touchdown.policies import BUILTIN_BUILDERS, POLICY_BUILDERS, PolicySpec, spec_params
+from touchdown.scores import BUILTIN_SCORES, SCORES, cvar_coefficient, evar_coefficient
+from touchdown.sensing import schedule, sigma_after
+from touchdown.sensors import SENSORS, DesignedSensor, GaussianSensor, measurement_variance
+from touchdown.terrain import Terrain
+
+#: Compiled score kind of each built-in score of §4.
+SCORE_KINDS: dict[str, int] = {
+    "mean": kernels.KIND_MEAN,
+    "cvar": kernels.KIND_LINEAR,
+    "evar": kernels.KIND_LINEAR,
+    "entropic-cell": kernels.KIND_ENTROPIC_CELL,
+    "entropic-max": kernels.KIND_ENTROPIC_MAX,
+    "entropic-mean": kernels.KIND_ENTROPIC_MEAN,
+    "entropic-min": kernels.KIND_ENTROPIC_MIN,
+}
+
+
+@dataclass(frozen=True)
+class BatchSpec:
+    """A policy as the kernel runs it: mode, score kind and the numbers it reads.
+
+    Attributes:
+        mode: ``batch.MODE_*``.
+        kind: Score kind (``touchdown.kernels.KIND_*``) of a one-step planner.
+        explore: Exploratory planner.
+        sensor: ``batch.SENSOR_*``.
+        params: The problem as the policy sees it (its own α and λ_explore applied).
+        coef: k(α) of ``cvar`` / ``evar``, else 0.
+
+    """
+
+    mode: int
+    kind: int
+    explore: bool
+    sensor: int
+    params: Params
+    coef: float
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """One policy on a block of G grids.
+
+    Attributes:
+        landing_cell: ``[G, 2]`` (i, j) of each landing.
+        landing_value: ``[G]`` v = Y(landing) − c_move × lateral moves (§1).
+        lateral_moves: ``[G]`` lateral actions, saturated ones included.
+        seconds: Wall time of the kernel call (all G episodes, looks included).
+
+    """
+
+    landing_cell: NDArray[np.int64]
+    landing_value: NDArray[np.float64]
+    lateral_moves: NDArray[np.int64]
+    seconds: float
+
+
+def _sensor_code(params: Params) -> int | None:
+    cls = SENSORS.get(params.sensor)
+    if cls is DesignedSensor:
+        return batch.SENSOR_DESIGNED
+    if cls is GaussianSensor:
+        return batch.SENSOR_GAUSSIAN
+    return None
+
+
+def batch_spec(spec: PolicySpec, params: Params) -> BatchSpec | None:
+    """How the kernel runs ``spec`` under ``params``, or ``None`` if it does not."""
+    sensor = _sensor_code(params)
+    if sensor is None:
+        return None
+    name = spec.name
+    if POLICY_BUILDERS.get(name) is not BUILTIN_BUILDERS.get(name):
+        return None  # re-registered by the user
+    p = spec_params(spec, params)
+    if name == "oracle-exact":
+        return BatchSpec(batch.MODE_ORACLE, 0, False, sensor, p, 0.0)
+    if name == "decode":
+        if sensor != batch.SENSOR_DESIGNED:
+            return None  # refused by the policy itself, in run_episode's words
+        return BatchSpec(batch.MODE_DECODE, kernels.KIND_MEAN, False, sensor, p, 0.0)
+    if name in POLICY_BUILDERS or name not in SCORE_KINDS:
+        return None
+    if SCORES.get(name) not in BUILTIN_SCORES:
+        return None
+    coef = 0.0
+    if name == "cvar":
+        coef = cvar_coefficient(p.alpha)
+    elif name == "evar":
+        coef = evar_coefficient(p.alpha)
+    return BatchSpec(batch.MODE_PLANNER, SCORE_KINDS[name], spec.explore, sensor, p, coef)
+
+
+def _stack(terrains: list[Terrain], field: str) -> NDArray[np.float64]:
+    return np.stack([np.ascontiguousarray(getattr(t, field), dtype=np.float64).ravel()
+                     for t in terrains])  # fmt: skip
+
+
+def _kernel_args(plan: BatchSpec, terrains: list[Terrain]) -> tuple[Any, ...]:
+    p = plan.params
+    n = len(terrains)
+    if plan.sensor == batch.SENSOR_GAUSSIAN and plan.mode != batch.MODE_ORACLE:
+        noise = np.stack(
+            [t.observation_noise(p.z0).reshape(p.z0, p.rows * p.cols) for t in terrains]
+        )
+    else:
+        noise = np.zeros((n, 1, 1))
+    off_ptr, off_di, off_dj = footprint_offsets(p.z0, p.theta, max(p.rows, p.cols) - 1)
+    weight = np.array([schedule(z, p.z_upd, p.k) for z in range(p.z0 + 1)])
+    sigma_new = np.array([sigma_after(z, p) for z in range(p.z0 + 1)])
+    variance = measurement_variance(p)
+    return (
+        plan.mode, plan.kind, plan.explore, plan.sensor,
+        _stack(terrains, "prior"), _stack(terrains, "refinement"), _stack(terrains, "truth"),
+        noise, p.rows, p.cols, p.z0, p.z_upd, p.start_cell[0] * p.cols + p.start_cell[1],
+        float(p.c_move), float(p.travel_weight), float(p.lambda_explore), float(plan.coef),
+        0.5 * p.beta, float(p.sigma_noise), off_ptr, off_di, off_dj, weight, sigma_new,
+        variance, np.sqrt(variance),
+    )  # fmt: skip
+
+
+_LOADED = False
+
+
+def load_kernels() -> None:
+    """Load (or compile) the kernel once per process, on a 2 × 2 grid, so that no timed
+    block includes it.
+    """
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
+    params = Params(rows=2, cols=2, z0=2, z_upd=2)
+    terrain = Terrain(prior=np.zeros((2, 2)), refinement=np.ones((2, 2)))
+    plan = batch_spec(PolicySpec("mean"), params)
+    assert plan is not None
+    batch.run_block(*_kernel_args(plan, [terrain]))
+    truth = _stack([terrain], "truth")
+    batch.oracle_values(truth, 2, 2, 0, 2, 0.01)
+
+
+def run_batch(plan: BatchSpec, terrains: list[Terrain]) -> BatchResult:
+    """Run the policy ``plan`` on every terrain (each of ``plan.params``' shape)."""
+    load_kernels()
+    p = plan.params
+    for t in terrains:
+        if t.shape != p.shape:
+            raise ValueError(f"terrain shape {t.shape} does not match params {p.shape}")
+    args = _kernel_args(plan, terrains)
+    t0 = time.perf_counter()
+    land, value, lateral = batch.run_block(*args)
+    seconds = time.perf_counter() - t0
+    cells = np.stack([land // p.cols, land % p.cols], axis=1)
+    return BatchResult(cells, value, lateral, seconds)
+
+
+def oracle_values(terrains: list[Terrain], params: Params) -> NDArray[np.float64]:
+    """``[G]`` oracle-exact values (§6) of the terrains, as
+    :func:`touchdown.planners.oracle_exact_target` gives them.
+    """
+    load_kernels()
+    start = params.start_cell[0] * params.cols + params.start_cell[1]
+    truth = _stack(terrains, "truth")
+    return batch.oracle_values(
+        truth, params.rows, params.cols, start, params.z0, float(params.c_move)
+    )

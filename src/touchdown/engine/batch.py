@@ -1,0 +1,393 @@
+"""The batched episode kernel: one closed-form policy over a block of grids (SPEC §1–§6, §10, §11).
+
+Every episode of the block runs the loop of :func:`touchdown.simulate.run_episode` — at
+z = z0, …, 1 look (§3 / §10), decide (§5), move (§1); then land — with the belief kept in two
+flat working arrays, the decision computed over R_t's diamond alone and every floating-point
+expression written in the order the numpy code evaluates it, so that the landing cell, the
+landing value and the lateral moves are bit-identical to the readable runner's. Policies:
+
+- ``MODE_PLANNER``: greedy or exploratory (λ_explore > 0) one-step planner of §5 on a compiled
+  score of §4 (``touchdown.kernels.KIND_*``);
+- ``MODE_DECODE``: the ``decode`` diagnostic of §11 (greedy mean on the decoded map);
+- ``MODE_ORACLE``: ``oracle-exact`` of §6 (walk to the perfect-information optimum, hold).
+
+Sensors: ``SENSOR_DESIGNED`` (§3) and ``SENSOR_GAUSSIAN`` (§10, with the world's noise).
+Footprints come as per-altitude offset lists (:func:`touchdown.grid.footprint_offsets`),
+row-major, so a footprint is visited, and summed, in the grid's row-major order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from touchdown.kernels import (
+    KIND_ENTROPIC_MAX,
+    KIND_ENTROPIC_MEAN,
+    KIND_ENTROPIC_MIN,
+    NONE,
+    cell_score,
+    move,
+    pairwise_sum,
+    step_toward,
+    step_toward_offset,
+)
+
+MODE_PLANNER, MODE_DECODE, MODE_ORACLE = 0, 1, 2
+SENSOR_DESIGNED, SENSOR_GAUSSIAN = 0, 1
+
+
+@njit(cache=True)
+def oracle_target(truth: np.ndarray, rows: int, cols: int, start: int, z0: int, c_move: float):
+    """(flat cell, value) of the perfect-information optimum of §6 on one grid: the first
+    row-major argmax of Y(c) − c_move·d(c) over d(c) ≤ z0, as
+    :func:`touchdown.planners.oracle_exact_target` finds it (a NaN wins, as in ``argmax``).
+    """
+    ci = start // cols
+    cj = start % cols
+    best = -np.inf
+    target = -1
+    for i in range(max(ci - z0, 0), min(ci + z0, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = z0 - di
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            c = i * cols + j
+            v = truth[c] - c_move * float(di + abs(j - cj))
+            if v != v:
+                return c, v
+            if v > best:
+                best = v
+                target = c
+    if target < 0:  # every objective is −inf: argmax of the grid is its first cell
+        return 0, -np.inf
+    return target, best
+
+
+@njit(cache=True)
+def oracle_values(
+    truth: np.ndarray, rows: int, cols: int, start: int, z0: int, c_move: float
+) -> np.ndarray:
+    """``[G]`` oracle-exact values of a block of grids (``truth``: ``[G, rows * cols]``)."""
+    out = np.empty(truth.shape[0], dtype=np.float64)
+    for g in range(truth.shape[0]):
+        out[g] = oracle_target(truth[g], rows, cols, start, z0, c_move)[1]
+    return out
+
+
+@njit(cache=True)
+def _sense(
+    sensor: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    truth: np.ndarray,
+    noise: np.ndarray,
+    cell: int,
+    z: int,
+    rows: int,
+    cols: int,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    variance: np.ndarray,
+    scale: np.ndarray,
+) -> None:
+    """One look at (cell, z) on F(cell, z): the designed update of §3 or the Kalman update of
+    §10 (``noise``: ``[z0, rows * cols]`` of this grid), as :mod:`touchdown.sensors` writes it.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    if sensor == SENSOR_DESIGNED:
+        w = weight[z]
+        s_new = sigma_new[z]
+        for k in range(off_ptr[z], off_ptr[z + 1]):
+            i = ci + off_di[k]
+            j = cj + off_dj[k]
+            if i < 0 or i >= rows or j < 0 or j >= cols:
+                continue
+            c = i * cols + j
+            sigma[c] = min(sigma[c], s_new)
+            mu[c] = prior[c] + w * refinement[c]
+        return
+    s2 = variance[z]
+    if math.isinf(s2):
+        return  # no information at this altitude
+    sc = scale[z]
+    for k in range(off_ptr[z], off_ptr[z + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        c = i * cols + j
+        obs = truth[c] + sc * noise[z - 1, c]
+        var = sigma[c] * sigma[c]
+        gain = var / (var + s2)
+        mu[c] = mu[c] + gain * (obs - mu[c])
+        sigma[c] = math.sqrt(var * (1.0 - gain))
+
+
+@njit(cache=True)
+def _refinable(sensor: int, s: float, z: int, sigma_new: np.ndarray, variance: np.ndarray) -> float:
+    """σ − σ'_z of one cell: what a look at z would remove from its σ (§5, §10)."""
+    if sensor == SENSOR_DESIGNED:
+        return s - min(s, sigma_new[z])
+    s2 = variance[z]
+    if math.isinf(s2):
+        return s - s
+    if s2 == 0.0:
+        return s - 0.0
+    var = s * s
+    return s - math.sqrt(var * s2 / (var + s2))
+
+
+@njit(cache=True)
+def _gains(
+    sensor: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    cell: int,
+    z: int,
+    rows: int,
+    cols: int,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    sigma_new: np.ndarray,
+    variance: np.ndarray,
+    gains: np.ndarray,
+    buf: np.ndarray,
+) -> bool:
+    """G_t(a) of §5 into ``gains`` (``[5]``); whether any is nonzero.
+
+    Each footprint F(T(s, a), z − 1) is summed in row-major order by :func:`pairwise_sum`,
+    as :func:`touchdown.planners.exploration_gain` sums it.
+    """
+    zn = z - 1
+    nxt_seen = np.empty(5, dtype=np.int64)
+    any_gain = False
+    for a in range(5):
+        nxt = move(cell, a, rows, cols)
+        nxt_seen[a] = nxt
+        done = False
+        for b in range(a):
+            if nxt_seen[b] == nxt:
+                gains[a] = gains[b]
+                done = True
+                break
+        if done:
+            continue
+        ni = nxt // cols
+        nj = nxt % cols
+        n = 0
+        for k in range(off_ptr[zn], off_ptr[zn + 1]):
+            i = ni + off_di[k]
+            j = nj + off_dj[k]
+            if i < 0 or i >= rows or j < 0 or j >= cols:
+                continue
+            c = i * cols + j
+            buf[n] = _refinable(sensor, sigma[c], zn, sigma_new, variance) * mu[c]
+            n += 1
+        gains[a] = pairwise_sum(buf, 0, n)
+        if gains[a] != 0.0:
+            any_gain = True
+    return any_gain
+
+
+@njit(cache=True)
+def _sigma_ref(kind: int, sigma: np.ndarray, cell: int, z: int, rows: int, cols: int, buf):
+    """σ_ref over R_t of the reachable-set entropic scores (§4), as :mod:`touchdown.scores`
+    reduces it (max from 0, min from inf, mean as numpy's pairwise sum / count); else 0.
+    """
+    if kind != KIND_ENTROPIC_MAX and kind != KIND_ENTROPIC_MEAN and kind != KIND_ENTROPIC_MIN:
+        return 0.0
+    ci = cell // cols
+    cj = cell % cols
+    acc = 0.0 if kind == KIND_ENTROPIC_MAX else np.inf
+    n = 0
+    for i in range(max(ci - z, 0), min(ci + z, rows - 1) + 1):
+        rem = z - abs(i - ci)
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            s = sigma[base + j]
+            if kind == KIND_ENTROPIC_MAX:
+                acc = max(acc, s)
+            elif kind == KIND_ENTROPIC_MIN:
+                acc = min(acc, s)
+            else:
+                buf[n] = s
+                n += 1
+    if kind == KIND_ENTROPIC_MEAN:
+        return pairwise_sum(buf, 0, n) / n
+    return acc
+
+
+@njit(cache=True)
+def _plan(
+    mode: int,
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    prior: np.ndarray,
+    cell: int,
+    z: int,
+    rows: int,
+    cols: int,
+    travel: float,
+    coef: float,
+    half_beta: float,
+    sigma_noise: float,
+    lam_explore: float,
+    add_gain: bool,
+    gains: np.ndarray,
+    buf: np.ndarray,
+) -> int:
+    """The target of §5: first row-major argmax over R_t of ρ − λ_travel·d (+ λ_explore·G),
+    with the ``decode`` map of §11 as ρ in ``MODE_DECODE``.
+    """
+    ref = 0.0
+    if mode == MODE_PLANNER:
+        ref = _sigma_ref(kind, sigma, cell, z, rows, cols, buf)
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = -1
+    r0 = max(ci - z, 0)
+    for i in range(r0, min(ci + z, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = z - di
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            c = base + j
+            if mode == MODE_DECODE:
+                s = prior[c]
+                if sigma_noise > 0 and sigma[c] < sigma_noise:
+                    s = prior[c] + (mu[c] - prior[c]) / (1.0 - sigma[c] / sigma_noise)
+            else:
+                s = cell_score(kind, mu[c], sigma[c], coef, half_beta, ref)
+            v = s - travel * float(di + abs(j - cj))
+            if add_gain:
+                v = v + lam_explore * gains[step_toward_offset(i - ci, j - cj)]
+            if v != v:
+                return c  # argmax returns the first NaN
+            if v > best:
+                best = v
+                target = c
+    if target < 0:  # every objective −inf: argmax of the window is its first cell
+        return r0 * cols + max(cj - z, 0)
+    return target
+
+
+@njit(cache=True)
+def run_block(
+    mode: int,
+    kind: int,
+    explore: bool,
+    sensor: int,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    truth: np.ndarray,
+    noise: np.ndarray,
+    rows: int,
+    cols: int,
+    z0: int,
+    z_upd: int,
+    start: int,
+    c_move: float,
+    travel: float,
+    lam_explore: float,
+    coef: float,
+    half_beta: float,
+    sigma_noise: float,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    variance: np.ndarray,
+    scale: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run one policy on G grids; returns (landing cell ``[G]``, landing value ``[G]``,
+    lateral moves ``[G]``).
+
+    Args:
+        mode: ``MODE_PLANNER``, ``MODE_DECODE`` or ``MODE_ORACLE``.
+        kind: Compiled score kind of ``MODE_PLANNER`` (``touchdown.kernels.KIND_*``).
+        explore: Exploratory planner (its gain is added only when λ_explore ≠ 0).
+        sensor: ``SENSOR_DESIGNED`` or ``SENSOR_GAUSSIAN``.
+        prior: ``[G, rows * cols]`` μ_init of each grid.
+        refinement: ``[G, rows * cols]`` Δ.
+        truth: ``[G, rows * cols]`` Y (``Terrain.truth``).
+        noise: ``[G, z0, rows * cols]`` observation noise ε (gaussian; any shape otherwise).
+        rows: Grid rows.
+        cols: Grid columns.
+        z0: Starting altitude.
+        z_upd: Altitude below which a look can inform (looks above it are skipped, as the
+            runner skips them on the initial belief).
+        start: Flat start cell.
+        c_move: Cost of a lateral action.
+        travel: λ_travel.
+        lam_explore: λ_explore.
+        coef: k(α) of a linear score.
+        half_beta: β/2.
+        sigma_noise: σ_noise (initial σ; the decode inversion).
+        off_ptr: ``[z0 + 2]`` footprint offsets per altitude (:func:`footprint_offsets`).
+        off_di: Row offsets.
+        off_dj: Column offsets.
+        weight: ``[z0 + 1]`` w(z).
+        sigma_new: ``[z0 + 1]`` σ_noise·(1 − w(z)) (the designed σ after a look).
+        variance: ``[z0 + 1]`` s(z)² of the gaussian sensor (inf: no information).
+        scale: ``[z0 + 1]`` s(z).
+
+    """
+    n_grids = prior.shape[0]
+    n_cells = rows * cols
+    land = np.empty(n_grids, dtype=np.int64)
+    value = np.empty(n_grids, dtype=np.float64)
+    lateral_moves = np.empty(n_grids, dtype=np.int64)
+    mu = np.empty(n_cells, dtype=np.float64)
+    sigma = np.empty(n_cells, dtype=np.float64)
+    buf = np.empty(max(n_cells, off_ptr[-1]), dtype=np.float64)
+    gains = np.zeros(5, dtype=np.float64)
+    use_gain = explore and lam_explore != 0.0
+    for g in range(n_grids):
+        cell = start
+        lateral = 0
+        if mode == MODE_ORACLE:
+            goal = oracle_target(truth[g], rows, cols, start, z0, c_move)[0]
+            for _ in range(z0):
+                a = NONE if cell == goal else step_toward(cell, goal, rows, cols)
+                if a != NONE:
+                    lateral += 1
+                cell = move(cell, a, rows, cols)
+        else:
+            mu[:] = prior[g]
+            sigma[:] = sigma_noise
+            for z in range(z0, 0, -1):
+                if z <= z_upd:
+                    _sense(
+                        sensor, mu, sigma, prior[g], refinement[g], truth[g], noise[g], cell, z,
+                        rows, cols, off_ptr, off_di, off_dj, weight, sigma_new, variance, scale,
+                    )  # fmt: skip
+                add_gain = False
+                if use_gain:
+                    add_gain = _gains(
+                        sensor, mu, sigma, cell, z, rows, cols, off_ptr, off_di, off_dj,
+                        sigma_new, variance, gains, buf,
+                    )  # fmt: skip
+                target = _plan(
+                    mode, kind, mu, sigma, prior[g], cell, z, rows, cols, travel, coef,
+                    half_beta, sigma_noise, lam_explore, add_gain, gains, buf,
+                )  # fmt: skip
+                a = step_toward(cell, target, rows, cols)
+                if a != NONE:
+                    lateral += 1
+                cell = move(cell, a, rows, cols)
+        land[g] = cell
+        lateral_moves[g] = lateral
+        value[g] = truth[g, cell] - c_move * lateral
+    return land, value, lateral_moves

@@ -33,37 +33,98 @@ EPISODE_COLUMNS: tuple[str, ...] = (
 
 
 def episode_rows(
-    params: Params, specs: Sequence[PolicySpec], seed: int, grids: Iterable[int]
+    params: Params,
+    specs: Sequence[PolicySpec],
+    seed: int,
+    grids: Iterable[int],
+    batched: bool = True,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
     Grid g is drawn as SPEC §2 says, so it is the same for every policy, run, worker count
-    and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps.
+    and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps. Rows come
+    grid by grid, policies in ``specs`` order.
+
+    With ``batched`` (the default) every policy the compiled engine runs
+    (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and exploratory,
+    ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
+    :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
+    ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
+    decision (looks included: the kernel does not time decisions one by one). Every other
+    policy (custom scores, MCTS) runs through ``run_episode``.
     """
-    rows: list[dict[str, Any]] = []
-    for grid in grids:
-        terrain = make_terrain(params, seed, grid)
-        _, oracle_value = oracle_exact_target(terrain, params)
-        for spec in specs:
-            record = run_episode(spec, terrain, params)
-            ms_mean, ms_median = step_ms(record)
-            rows.append(
-                {
-                    "k": float(params.k),
-                    "sigma_noise": float(params.sigma_noise),
-                    "grid": int(grid),
-                    "policy": spec.key,
-                    "label": spec.label,
-                    "landing_value": record.landing_value,
-                    "oracle_value": oracle_value,
-                    "lateral_moves": record.lateral_moves,
-                    "landing_i": record.landing_cell[0],
-                    "landing_j": record.landing_cell[1],
-                    "step_ms_mean": ms_mean,
-                    "step_ms_median": ms_median,
-                }
-            )
-    return rows
+    grids = [int(g) for g in grids]
+    rows_of: dict[tuple[int, int], dict[str, Any]] = {}
+    plans: list[Any] = [None] * len(specs)
+    if batched and grids:
+        from touchdown.engine import batch_spec
+
+        plans = [batch_spec(spec, params) for spec in specs]
+    chunk = _chunk_size(params)
+    for lo in range(0, len(grids), chunk):
+        block = grids[lo : lo + chunk]
+        terrains = [make_terrain(params, seed, grid) for grid in block]
+        if any(plan is not None for plan in plans):
+            from touchdown.engine import oracle_values, run_batch
+
+            oracle = [float(v) for v in oracle_values(terrains, params)]
+        else:
+            oracle = [oracle_exact_target(t, params)[1] for t in terrains]
+        for s, spec in enumerate(specs):
+            plan = plans[s]
+            if plan is not None:
+                result = run_batch(plan, terrains)
+                ms = result.seconds * 1e3 / (len(block) * params.z0)
+                for g, grid in enumerate(block):
+                    rows_of[(lo + g, s)] = _row(
+                        params, grid, spec, float(result.landing_value[g]), oracle[g],
+                        int(result.lateral_moves[g]), int(result.landing_cell[g, 0]),
+                        int(result.landing_cell[g, 1]), ms, ms,
+                    )  # fmt: skip
+                continue
+            for g, (grid, terrain) in enumerate(zip(block, terrains, strict=True)):
+                record = run_episode(spec, terrain, params)
+                ms_mean, ms_median = step_ms(record)
+                rows_of[(lo + g, s)] = _row(
+                    params, grid, spec, record.landing_value, oracle[g], record.lateral_moves,
+                    record.landing_cell[0], record.landing_cell[1], ms_mean, ms_median,
+                )  # fmt: skip
+    return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
+
+
+def _chunk_size(params: Params) -> int:
+    """Grids held in memory at once: about 4 million floats of terrain (and noise)."""
+    per_grid = params.rows * params.cols * (3 + (params.z0 if params.sensor != "designed" else 0))
+    return max(1, 4_000_000 // per_grid)
+
+
+def _row(
+    params: Params,
+    grid: int,
+    spec: PolicySpec,
+    value: float,
+    oracle: float,
+    lateral: int,
+    i: int,
+    j: int,
+    ms_mean: float,
+    ms_median: float,
+) -> dict[str, Any]:
+    """One row of :data:`EPISODE_COLUMNS`."""
+    return {
+        "k": float(params.k),
+        "sigma_noise": float(params.sigma_noise),
+        "grid": int(grid),
+        "policy": spec.key,
+        "label": spec.label,
+        "landing_value": value,
+        "oracle_value": oracle,
+        "lateral_moves": lateral,
+        "landing_i": i,
+        "landing_j": j,
+        "step_ms_mean": ms_mean,
+        "step_ms_median": ms_median,
+    }
 
 
 def summary_table(

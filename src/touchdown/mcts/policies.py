@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.errors import TouchdownError
-from touchdown.grid import footprint_disk, reachable_mask
+from touchdown.grid import footprint_offsets, reachable_mask
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
@@ -54,27 +54,6 @@ class SearchResult:
     visits: NDArray[np.int64]
 
 
-def footprint_offsets(
-    z_max: int, theta: float, cap: int
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
-
-    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. Read off
-    :func:`touchdown.grid.footprint_disk`, so the rule is the one of the native sensing;
-    offsets are at most ``cap`` (beyond the grid from every cell).
-    """
-    ptr = [0]
-    all_di: list[NDArray[np.int64]] = []
-    all_dj: list[NDArray[np.int64]] = []
-    for z in range(z_max + 1):
-        half, disk, _ = footprint_disk(z, theta, cap)
-        ii, jj = np.nonzero(disk)
-        all_di.append((ii - half).astype(np.int64))
-        all_dj.append((jj - half).astype(np.int64))
-        ptr.append(ptr[-1] + len(ii))
-    return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
-
-
 def footprint_spans(
     off_ptr: NDArray[np.int64], off_di: NDArray[np.int64], off_dj: NDArray[np.int64]
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
@@ -102,6 +81,31 @@ def footprint_spans(
     return as_int(ptr), as_int(all_di), as_int(all_lo), as_int(all_hi)
 
 
+#: Kernels already loaded (or compiled) in this process, by variant family.
+_LOADED: set[str] = set()
+
+
+def load_kernels(variant: str) -> None:
+    """Load (or compile) the compiled search ``variant`` uses, once per process (SPEC §7).
+
+    numba loads a kernel from its on-disk cache at its first call; doing that here, on a
+    3 × 3 problem with the argument types of a real decision, keeps the load out of the
+    first decision's wall time. ``blackbox`` loads both of its kernels.
+    """
+    family = "blackbox" if variant == "blackbox" else "frozen"
+    if family in _LOADED:
+        return
+    _LOADED.add(family)
+    params = Params(rows=3, cols=3, z0=2, z_upd=2)
+    terrain = Terrain(prior=np.zeros((3, 3)), refinement=np.ones((3, 3)))
+    belief = Belief.initial(terrain, params)
+    scores = ("mean", "entropic-max") if family == "blackbox" else ("mean",)
+    for score in scores:
+        settings = MCTSSettings(iterations=3, rollout_score=score)
+        policy = MCTSPolicy(variant, params, terrain, settings, load=False)
+        policy.search(belief, params.start_cell, params.z0)
+
+
 class MCTSPolicy:
     """A UCT baseline of §6: a fresh tree per decision, searched to touchdown.
 
@@ -113,7 +117,9 @@ class MCTSPolicy:
     of that belief and values a landing by Y; ``belief`` (§11) does the same on a world drawn
     per iteration from the decision's belief and never reads Y. Under the ``gaussian`` sensor
     the simulated looks of ``blackbox`` and ``belief`` are noisy measurements with fresh
-    simulated noise. ``last_result`` holds the last root statistics.
+    simulated noise. ``last_result`` holds the last root statistics. Building the policy
+    loads its compiled kernels (:func:`load_kernels`) unless ``load`` is false, so a
+    decision's wall time is the search alone.
     """
 
     def __init__(
@@ -122,6 +128,7 @@ class MCTSPolicy:
         params: Params,
         terrain: Terrain | None = None,
         settings: MCTSSettings | None = None,
+        load: bool = True,
     ):
         if variant not in VARIANTS:
             raise TouchdownError(f"unknown MCTS variant {variant!r} (known: {', '.join(VARIANTS)})")
@@ -146,6 +153,8 @@ class MCTSPolicy:
                 self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
         if variant in ("blackbox", "belief"):
             self._setup_blackbox()
+        if load:
+            load_kernels(variant)
 
     def _setup_blackbox(self) -> None:
         name = self.settings.rollout_score

@@ -435,3 +435,14 @@ def test_the_gym_environment_lands_on_lunar_terrain():
     while not done:
         obs, reward, done, _, info = env.step(4)
     assert info["landing_value"] == pytest.approx(drawn.truth[env.params.start_cell])
+
+
+def test_batched_engine_equals_run_episode_on_lunar_terrain():
+    specs = [PolicySpec.parse(p) for p in ("mean", "cvar:explore:alpha=0.25", "oracle-exact")]
+    for sensor in ("designed", "gaussian"):
+        params = SMALL.with_(k=4.0, sensor=sensor)
+        fast = episode_rows(params, specs, 0, range(3), terrain="lunar")
+        slow = episode_rows(params, specs, 0, range(3), terrain="lunar", batched=False)
+        for a, b in zip(fast, slow, strict=True):
+            for key in ("landing_value", "landing_i", "landing_j", "lateral_moves", "sigma_noise"):
+                assert a[key] == b[key], (sensor, a["policy"], key)

@@ -20,6 +20,7 @@ from touchdown.grid import (
     reachable_mask,
     step_toward,
     step_toward_table,
+    step_toward_window,
 )
 
 SHAPES = [(1, 1), (1, 5), (4, 1), (2, 2), (3, 4), (5, 5), (6, 3)]
@@ -79,21 +80,18 @@ def test_step_toward_ties_go_to_the_first_action():
     assert step_toward((3, 3), (3, 3), shape) == NONE
 
 
-def test_saturated_move_that_ties_none_wins_by_order():
-    # At the top edge on the target, a saturated 'up' stays put: it ties 'none' at distance 0
-    # and comes first in the order, so SPEC §5 picks 'up' (which still costs c_move).
+def test_none_wins_every_tie_it_is_part_of():
+    # On the target at an edge a saturated move stays put and ties 'none' at distance 0:
+    # SPEC §5 gives the tie to 'none', so the lander holds without paying c_move.
     shape = (4, 5)
-    assert step_toward((0, 2), (0, 2), shape) == UP
-    # Bottom edge: 'down' saturates and ties 'none'; 'down' is earlier.
-    assert step_toward((3, 2), (3, 2), shape) == DOWN
-    # Left edge, not on top/bottom: 'left' saturates and ties 'none'.
-    assert step_toward((2, 0), (2, 0), shape) == LEFT
-    # Right edge only: 'right' ties 'none' and wins.
-    assert step_toward((1, 4), (1, 4), shape) == RIGHT
-    # Interior: only 'none' reaches distance 0.
-    assert step_toward((1, 2), (1, 2), shape) == NONE
-    # 1x1 grid: every move saturates; 'up' is first.
-    assert step_toward((0, 0), (0, 0), (1, 1)) == UP
+    for cell in [(0, 2), (3, 2), (2, 0), (1, 4), (0, 0), (3, 4), (1, 2)]:
+        assert step_toward(cell, cell, shape) == NONE, cell
+        assert step_toward_table(cell, shape)[cell] == NONE, cell
+    # 1x1 grid: every move saturates and ties 'none'.
+    assert step_toward((0, 0), (0, 0), (1, 1)) == NONE
+    # Off the target a saturated move never ties the best move: the edge changes nothing.
+    assert step_toward((0, 2), (2, 2), shape) == DOWN
+    assert step_toward((0, 0), (0, 3), shape) == RIGHT
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -108,3 +106,18 @@ def test_l1_distance_and_reachable_against_brute_force(shape, brute):
                 [[brute.l1(cell, (i, j)) <= z for j in range(shape[1])] for i in range(shape[0])]
             )
             np.testing.assert_array_equal(reachable_mask(cell, z, shape), expected)
+
+
+def test_step_toward_window_is_the_table_on_every_window():
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        shape = (int(rng.integers(1, 9)), int(rng.integers(1, 9)))
+        cell = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        r0, r1 = sorted(int(v) for v in rng.integers(0, shape[0] + 1, 2))
+        c0, c1 = sorted(int(v) for v in rng.integers(0, shape[1] + 1, 2))
+        rows, cols = slice(r0, r1), slice(c0, c1)
+        np.testing.assert_array_equal(
+            step_toward_window(cell, rows, cols), step_toward_table(cell, shape)[rows, cols]
+        )
+        for target in itertools.product(range(shape[0]), range(shape[1])):
+            assert step_toward(cell, target, shape) == step_toward_table(cell, shape)[target]

@@ -275,18 +275,19 @@ def test_greedy_on_a_hand_made_terrain():
     assert record.landing_value == pytest.approx(5.0 - 0.01)
 
 
-def test_greedy_on_an_edge_target_keeps_pushing_into_the_edge():
-    # SPEC §5 taken literally: on a target at the right edge, the saturated 'right' ties
-    # 'none' at distance 0 and comes first, so greedy keeps choosing it, and each costs c_move.
+def test_greedy_on_an_edge_target_holds():
+    # SPEC §5: on a target at the right edge the saturated 'right' ties 'none' at distance 0
+    # and 'none' wins the tie, so greedy walks there once and then holds for free.
     prior = np.zeros((5, 5))
     prior[2, 4] = 5.0
     terrain = Terrain(prior=prior, refinement=np.zeros((5, 5)))
     params = Params(rows=5, cols=5, z0=4)
     record = run_episode("mean", terrain, params)
-    assert record.action_names == ["right"] * 4
+    assert record.action_names == ["right", "right", "none", "none"]
     assert record.landing_cell == (2, 4)
-    assert record.landing_value == pytest.approx(5.0 - 4 * 0.01)
-    # oracle-exact holds once there, so it pays only the distance.
+    assert record.lateral_moves == 2
+    assert record.landing_value == pytest.approx(5.0 - 2 * 0.01)
+    # oracle-exact reaches the same optimum the same way.
     assert run_episode("oracle-exact", terrain, params).landing_value == pytest.approx(4.98)
 
 
@@ -298,3 +299,37 @@ def test_sensing_feeds_the_planner():
     sense(belief, terrain, (3, 3), 3, params)
     w = schedule(3, 5, 0.0)
     assert belief.mu[3, 3] == pytest.approx(terrain.prior[3, 3] + w * terrain.refinement[3, 3])
+
+
+@pytest.mark.parametrize("explore", [False, True])
+@pytest.mark.parametrize("sensor", ["designed", "gaussian"])
+def test_window_planner_is_the_whole_grid_planner(explore, sensor):
+    # A built-in score is evaluated on R_t's bounding window only; the same function wrapped
+    # (so not recognised as built-in) runs on the whole grid: same target, bit for bit.
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        shape = (int(rng.integers(1, 14)), int(rng.integers(1, 14)))
+        name = SCORE_NAMES[trial % len(SCORE_NAMES)]
+        params = Params(
+            rows=shape[0],
+            cols=shape[1],
+            z0=12,
+            z_upd=8,
+            k=float(rng.choice([0, 4, 15])),
+            lambda_explore=0.3,
+            sensor=sensor,
+            c_move=float(rng.choice([0.0, 0.01])),
+        )
+        cell = (int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1])))
+        z = int(rng.integers(1, 13))
+        belief = random_belief(rng, shape, params.sigma_noise, ties=trial % 3 == 0)
+        fn = SCORES[name]
+
+        def wrapped(mu, sigma, reachable, *, beta, alpha, fn=fn):
+            return fn(mu, sigma, reachable, beta=beta, alpha=alpha)
+
+        window = OneStepPlanner(params, name, explore=explore)
+        whole = OneStepPlanner(params, wrapped, explore=explore)
+        assert window.windowed and not whole.windowed
+        assert window.act(belief, cell, z) == whole.act(belief, cell, z)
+        assert window.last_target == whole.last_target, (name, shape, cell, z)

@@ -446,3 +446,53 @@ def test_batched_engine_equals_run_episode_on_lunar_terrain():
         for a, b in zip(fast, slow, strict=True):
             for key in ("landing_value", "landing_i", "landing_j", "lateral_moves", "sigma_noise"):
                 assert a[key] == b[key], (sensor, a["policy"], key)
+
+
+def test_orbital_view_is_block_means_interpolated_bilinearly():
+    from scipy import ndimage
+
+    from touchdown.dem.build import orbital_view
+
+    rng = np.random.default_rng(0)
+    for shape, pixel, gsd in [((60, 60), 0.2, 1.0), ((97, 131), 0.3, 1.1), ((50, 40), 0.25, 5.0)]:
+        dem = rng.normal(size=shape)
+        factor = gsd / pixel
+        bins = [np.floor((np.arange(n) + 0.5) / factor).astype(int) for n in shape]
+        coarse = np.zeros((bins[0][-1] + 1, bins[1][-1] + 1))
+        count = np.zeros_like(coarse)
+        np.add.at(coarse, (bins[0][:, None], bins[1][None, :]), dem)
+        np.add.at(count, (bins[0][:, None], bins[1][None, :]), 1)
+        at = [(np.arange(n) + 0.5) / factor - 0.5 for n in shape]
+        cy, cx = np.meshgrid(*at, indexing="ij")
+        expected = ndimage.map_coordinates(coarse / count, [cy, cx], order=1, mode="nearest")
+        np.testing.assert_allclose(orbital_view(dem, pixel, gsd), expected, atol=1e-12)
+    dem = rng.normal(size=(60, 60))
+    dem[30, 30] = np.nan
+    view = orbital_view(dem, 0.2, 1.0)
+    # The no-data block (and what interpolates from it) is no-data; the rest is not.
+    assert np.isnan(view[30, 30]) and np.isfinite(view[:20]).all()
+    assert 25 <= np.isnan(view).sum() <= 15 * 15
+    assert np.array_equal(orbital_view(dem, 0.2, 0.2), dem, equal_nan=True)
+
+
+def test_large_features_stamped_one_by_one_match_the_grouped_stamp(monkeypatch):
+    from touchdown.dem import stamp as stamp_module
+    from touchdown.dem.craters import CRATER_REACH, crater_profile
+
+    rng = np.random.default_rng(4)
+    centres = rng.random((40, 2)) * 30.0
+    diameters = rng.uniform(0.5, 12.0, 40)
+
+    def profile(s, d):
+        return crater_profile(s, d, 0.2, 0.04)
+
+    def run_with(limit, combine):
+        monkeypatch.setattr(stamp_module, "_LARGE_HALF", limit)
+        layer = np.zeros((150, 150))
+        stamp_module.stamp(layer, centres, diameters, 0.2, profile, CRATER_REACH, combine)
+        return layer
+
+    for combine in ("add", "max"):
+        grouped, single = run_with(10**9, combine), run_with(0, combine)
+        assert np.abs(grouped).max() > 0.1
+        np.testing.assert_allclose(grouped, single, atol=1e-12)

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from touchdown.dem.hazard import Hazard, assess
 from touchdown.dem.value import landing_value
@@ -78,12 +77,30 @@ def orbital_view(dem: Array, pixel: float, gsd: float) -> Array:
     counts = np.bincount(flat, minlength=size)
     holes = np.bincount(flat, weights=missing.astype(np.float64), minlength=size)
     coarse = (sums / counts).reshape(out_shape)
-    coarse[(holes > 0).reshape(out_shape)] = np.nan
-    # Fine pixel centres in coarse-pixel index coordinates (a coarse pixel's centre is at
-    # (b + ½)·factor in fine-pixel units).
-    coords = [(np.arange(n) + 0.5) / factor - 0.5 for n in dem.shape]
-    cy, cx = np.meshgrid(coords[0], coords[1], indexing="ij")
-    return ndimage.map_coordinates(coarse, [cy, cx], order=1, mode="nearest")
+    missing_coarse = (holes > 0).reshape(out_shape)
+    coarse[missing_coarse] = 0.0
+    # Bilinear interpolation is separable: one weight matrix per axis, two matrix products.
+    wy = _linear_weights(dem.shape[0], out_shape[0], factor)
+    wx = _linear_weights(dem.shape[1], out_shape[1], factor)
+    fine = wy @ coarse @ wx.T
+    if missing_coarse.any():
+        fine[(wy @ missing_coarse.astype(np.float64) @ wx.T) > 0] = np.nan
+    return fine
+
+
+def _linear_weights(n_fine: int, n_coarse: int, factor: float) -> Array:
+    """``[n_fine, n_coarse]`` linear-interpolation weights from coarse pixel centres
+    ((b + ½)·factor, in fine pixels) to fine pixel centres, constant beyond the end centres.
+    """
+    pos = np.clip((np.arange(n_fine) + 0.5) / factor - 0.5, 0.0, n_coarse - 1.0)
+    lo = np.minimum(np.floor(pos).astype(np.int64), max(n_coarse - 2, 0))
+    frac = pos - lo
+    w = np.zeros((n_fine, n_coarse))
+    rows = np.arange(n_fine)
+    w[rows, lo] += 1.0 - frac
+    if n_coarse > 1:
+        w[rows, lo + 1] += frac
+    return w
 
 
 def terrain_from_dem(

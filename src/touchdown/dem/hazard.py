@@ -90,27 +90,32 @@ def assess(dem: Array, pixel: float, cell: float, pad: float | None = None) -> H
     rough = np.empty((rows, cols))
     nodata = np.zeros((rows, cols), dtype=bool)
     band = max(1, _BAND_PIXELS // max(1, cols * w * w))
+    r2 = radius**2 + 1e-12
     for top in range(0, rows, band):
         sl = slice(top, min(top + band, rows))
-        # [b, cols, w, w] windows; dy varies along window rows, dx along window columns.
+        ys = yo[sl]  # [b, w] offsets of the window rows; xo [cols, w] of the window columns
+        # [b, cols, w, w] windows of the DEM and of the pad mask.
         z = dem[yi[sl][:, None, :, None], xi[None, :, None, :]]
-        dy = np.broadcast_to(yo[sl][:, None, :, None], z.shape)
-        dx = np.broadcast_to(xo[None, :, None, :], z.shape)
-        inside = yin[sl][:, None, :, None] & xin[None, :, None, :]
-        m = inside & (dy**2 + dx**2 <= radius**2 + 1e-12)
-        missing = np.isnan(z) & m
-        bad = missing.any(axis=(2, 3)) | (m.sum(axis=(2, 3)) < 3)
+        m = (yin[sl][:, None, :, None] & xin[None, :, None, :]) & (
+            ys[:, None, :, None] ** 2 + xo[None, :, None, :] ** 2 <= r2
+        )
+        holes = np.isnan(z)
+        bad = (holes & m).any(axis=(2, 3)) | (m.sum(axis=(2, 3)) < 3)
         mf = m.astype(np.float64)
-        zz = np.where(m, np.nan_to_num(z), 0.0)
-        s1 = mf.sum(axis=(2, 3))
-        sx = (mf * dx).sum(axis=(2, 3))
-        sy = (mf * dy).sum(axis=(2, 3))
-        sxx = (mf * dx * dx).sum(axis=(2, 3))
-        syy = (mf * dy * dy).sum(axis=(2, 3))
-        sxy = (mf * dx * dy).sum(axis=(2, 3))
-        sz = zz.sum(axis=(2, 3))
-        sxz = (zz * dx).sum(axis=(2, 3))
-        syz = (zz * dy).sum(axis=(2, 3))
+        zz = np.where(m & ~holes, z, 0.0)
+        # Moments of the pad: sums over window columns with x, then over rows with y.
+        mx = np.einsum("abij,bj->abi", mf, xo)
+        my = mf.sum(axis=3)
+        s1 = my.sum(axis=2)
+        sx = mx.sum(axis=2)
+        sy = np.einsum("abi,ai->ab", my, ys)
+        sxx = np.einsum("abij,bj->ab", mf, xo * xo)
+        syy = np.einsum("abi,ai->ab", my, ys * ys)
+        sxy = np.einsum("abi,ai->ab", mx, ys)
+        zr = zz.sum(axis=3)
+        sz = zr.sum(axis=2)
+        sxz = np.einsum("abij,bj->ab", zz, xo)
+        syz = np.einsum("abi,ai->ab", zr, ys)
         a_mat = np.stack(
             [
                 np.stack([s1, sx, sy], axis=-1),
@@ -124,10 +129,11 @@ def assess(dem: Array, pixel: float, cell: float, pad: float | None = None) -> H
         a_mat[bad] = np.eye(3)
         rhs[bad] = 0.0
         coef = np.linalg.solve(a_mat, rhs[..., None])[..., 0]
-        plane = (
-            coef[..., 0, None, None] + coef[..., 1, None, None] * dx + coef[..., 2, None, None] * dy
-        )
-        resid = np.where(m, np.abs(zz - plane), 0.0)
+        resid = zz - coef[..., 0, None, None]
+        resid -= coef[..., 1, None, None] * xo[None, :, None, :]
+        resid -= coef[..., 2, None, None] * ys[:, None, :, None]
+        np.abs(resid, out=resid)
+        resid[~m] = 0.0
         band_slope = np.degrees(np.arctan(np.hypot(coef[..., 1], coef[..., 2])))
         band_rough = resid.max(axis=(2, 3))
         band_slope[bad] = np.nan

@@ -1,9 +1,10 @@
 """Stamping many round features (craters, rocks) into a DEM without a Python loop per feature.
 
-Features are grouped by the size of the square window they reach; each group is one
+Small features are grouped by the size of the square window they reach; each group is one
 broadcast expression ``[features, window, window]`` scattered into the layer with
 ``np.add.at`` (craters, which superpose) or ``np.maximum.at`` (rocks, which stand on the
-surface and hide each other).
+surface and hide each other). Large features (few, by the power laws) are stamped one by one
+on their window clipped to the layer, which costs only the pixels they cover.
 """
 
 from __future__ import annotations
@@ -16,6 +17,37 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 #: Height (metres) of a feature at normalised radius s = r / R, for features of diameter D.
 Profile = Callable[[Array, Array], Array]
+#: Features whose window half-width exceeds this many pixels are stamped one by one.
+_LARGE_HALF = 8
+
+
+def _stamp_one(
+    layer: Array,
+    centre: Array,
+    diameter: float,
+    pixel: float,
+    profile: Profile,
+    reach: float,
+    combine: str,
+) -> None:
+    """Stamp one feature on its window clipped to the layer (same geometry as the groups)."""
+    rows, cols = layer.shape
+    c = centre / pixel - 0.5
+    h = int(np.ceil(reach * diameter / 2.0 / pixel)) + 1
+    y0, x0 = int(np.rint(c[0])) - h, int(np.rint(c[1])) - h
+    r0, r1 = max(y0, 0), min(y0 + 2 * h + 1, rows)
+    c0, c1 = max(x0, 0), min(x0 + 2 * h + 1, cols)
+    if r0 >= r1 or c0 >= c1:
+        return
+    ry = (np.arange(r0, r1) - c[0])[:, None]
+    rx = (np.arange(c0, c1) - c[1])[None, :]
+    s = np.hypot(ry, rx) / (diameter / 2.0 / pixel)
+    heights = np.where(s < reach, profile(s, np.full(s.shape, diameter)), 0.0)
+    window = layer[r0:r1, c0:c1]
+    if combine == "add":
+        window += heights
+    else:
+        np.maximum(window, np.where(s < reach, heights, -np.inf), out=window)
 
 
 def stamp(
@@ -45,9 +77,13 @@ def stamp(
         return
     rows, cols = layer.shape
     half = np.ceil(reach * diameters / 2.0 / pixel).astype(np.int64) + 1
+    large = half > _LARGE_HALF
+    for n in np.flatnonzero(large):
+        _stamp_one(layer, centres[n], float(diameters[n]), pixel, profile, reach, combine)
     # Window half-widths rounded up to powers of two: few groups, little waste.
     bucket = 2 ** np.ceil(np.log2(np.maximum(half, 1))).astype(np.int64)
-    for h in np.unique(bucket):
+    bucket[large] = 0
+    for h in np.unique(bucket[~large]):
         pick = bucket == h
         c = centres[pick] / pixel - 0.5  # centre in pixel-index coordinates
         d = diameters[pick]

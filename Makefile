@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/step_time.py
 	$(BIN)/python benchmarks/mcts_time.py
 	$(BIN)/python benchmarks/sweep_time.py
+	$(BIN)/python benchmarks/dem_time.py
 
 clean:
 	rm -rf $(VENV) $(DEMO_OUT)

@@ -1,10 +1,20 @@
 """Physical terrain from digital elevation models (DEMs): a synthetic lunar surface, its
 hazard assessment (slope and roughness under the lander pad) and the mapping of hazards to
 landing values. The generator that ties them together is the ``lunar`` entry of the terrain
-registry (SPEC §2); a GeoTIFF DEM becomes a terrain the same way (``dem_terrain``).
+registry (SPEC §2); a GeoTIFF DEM becomes a terrain the same way. User documentation:
+``docs/terrain.md``.
 
-The three pieces are separate on purpose: :mod:`touchdown.dem.surface`,
-:mod:`touchdown.dem.craters` and :mod:`touchdown.dem.rocks` make a DEM;
-:mod:`touchdown.dem.hazard` assesses one; :mod:`touchdown.dem.value` maps the assessment to
-Y; :mod:`touchdown.dem.lunar` draws a DEM from the grid's stream and builds the terrain.
+The pieces are separate on purpose:
+
+- a DEM: :mod:`touchdown.dem.surface` (fractal base), :mod:`touchdown.dem.craters`,
+  :mod:`touchdown.dem.rocks` (populations, stamped by :mod:`touchdown.dem.stamp`), or a file
+  through :mod:`touchdown.dem.geotiff`;
+- its assessment: :mod:`touchdown.dem.hazard`;
+- the value mapping: :mod:`touchdown.dem.value` (a registry, like the scores);
+- DEM → terrain: :mod:`touchdown.dem.build`; the ``lunar`` generator and its parameters:
+  :mod:`touchdown.dem.lunar`.
+
+On top, like :mod:`touchdown.render` and the report: :mod:`touchdown.dem.pictures` (previews,
+the ``show`` hazard row) and :mod:`touchdown.dem.report` (report product (h)). Nothing in the
+model imports those two.
 """

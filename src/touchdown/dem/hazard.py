@@ -10,8 +10,11 @@ on). A pad that holds a no-data (NaN) pixel, or fewer than three pixels, has no 
 its slope and roughness are NaN and the value mapping makes the cell hazardous.
 
 Vectorised: the pad windows of a band of grid rows are gathered into one
-``[cells, window, window]`` array and the 3 × 3 normal equations of every cell are solved
-at once; no Python loop runs per cell.
+``[band rows, cols, window, window]`` array, the pad's moments (Σ1, Σx, Σy, Σx², Σy², Σxy,
+Σz, Σxz, Σyz) come from ``einsum`` against the per-axis pixel offsets, and the 3 × 3 normal
+equations of every cell are solved at once; no Python loop runs per cell (the loop over bands
+only bounds memory). Pixel offsets may differ from cell to cell (a cell size that is not a
+whole number of pixels) and the pad may be larger than the cell.
 """
 
 from __future__ import annotations

@@ -196,6 +196,12 @@ def bad_files(tmp_path):
     write_tif(tiny, np.zeros((5, 5)), from_origin(0, 5, 0.5, 0.5))
     skew = tmp_path / "skew.tif"
     write_tif(skew, np.zeros((40, 40)), Affine(0.5, 0, 0, 0, -0.25, 10))
+    degrees = tmp_path / "degrees.tif"
+    with rasterio.open(
+        degrees, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
+        transform=from_origin(10.0, 50.0, 1e-5, 1e-5), crs="EPSG:4326",
+    ) as dst:  # fmt: skip
+        dst.write(np.zeros((40, 40)), 1)
     empty = tmp_path / "empty.tif"
     write_tif(empty, np.full((40, 40), -1.0), from_origin(0, 20, 0.5, 0.5), nodata=-1.0)
     return {
@@ -205,6 +211,7 @@ def bad_files(tmp_path):
         "non-square pixels": (skew, "non-square pixels"),
         "all no-data": (empty, "holds no data"),
         "missing": (tmp_path / "nope.tif", "does not exist"),
+        "geographic": (degrees, "geographic coordinates"),
     }
 
 
@@ -217,6 +224,7 @@ def bad_files(tmp_path):
         "non-square pixels",
         "all no-data",
         "missing",
+        "geographic",
     ],
 )
 def test_bad_dem_file_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):

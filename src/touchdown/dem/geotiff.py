@@ -1,9 +1,10 @@
 """GeoTIFF DEMs in and out (rasterio): heights in metres, pixel size from the geotransform.
 
 A DEM file is read as band 1; pixels equal to the band's no-data value, or NaN, are
-no-data (NaN in the array). The pixel size is the geotransform's; a file without one
-(rasterio reports the identity transform) needs ``pixel_size`` from the caller. Pixels must
-be square and the raster unrotated. Every defect is one :class:`TouchdownError` line.
+no-data (NaN in the array). The pixel size is the geotransform's, in metres (a file in a
+geographic CRS, degrees per pixel, is refused); a file without one (rasterio reports the
+identity transform) needs ``pixel_size`` from the caller. Pixels must be square and the
+raster unrotated. Every defect is one :class:`TouchdownError` line.
 """
 
 from __future__ import annotations
@@ -35,10 +36,16 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
             with rasterio.open(path) as src:
                 transform = src.transform
                 nodata = src.nodata
+                geographic = src.crs is not None and src.crs.is_geographic
                 georeferenced = not transform.is_identity
                 band = src.read(1, masked=False).astype(np.float64)
     except RasterioIOError:
         raise TouchdownError(f"DEM file {path} is not a raster rasterio can read") from None
+    if georeferenced and geographic:
+        raise TouchdownError(
+            f"DEM file {path} is in geographic coordinates (degrees per pixel); reproject it "
+            "to a projected CRS in metres"
+        )
     if georeferenced:
         if pixel_size is not None:
             raise TouchdownError(

@@ -504,3 +504,22 @@ def test_large_features_stamped_one_by_one_match_the_grouped_stamp(monkeypatch):
         grouped, single = run_with(10**9, combine), run_with(0, combine)
         assert np.abs(grouped).max() > 0.1
         np.testing.assert_allclose(grouped, single, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        ({"slope_deg": np.zeros((2, 3))}, "slope_deg has shape"),
+        ({"roughness_m": np.full((3, 3), np.inf)}, "roughness_m contains inf"),
+        ({"dem": np.zeros((9, 9))}, "'dem' needs 'dem_pixel_m'"),
+        ({"dem": np.zeros((9, 9)), "dem_pixel_m": np.array(-1.0)}, "dem_pixel_m must be > 0"),
+        ({"generator": np.array([1, 2])}, "'generator' must be one string"),
+    ],
+)
+def test_terrain_file_with_a_bad_layer_is_refused_in_one_line(tmp_path, capsys, extra, words):
+    path = tmp_path / "bad.npz"
+    np.savez(path, prior=np.zeros((3, 3)), refinement=np.zeros((3, 3)), **extra)
+    with pytest.raises(TouchdownError, match=words):
+        load_terrain(path)
+    code, _, err = run(capsys, "episode", "--terrain", path, "--policy", "mean", "--z0", 2)
+    assert code == 2 and err.count("\n") == 1 and words in err

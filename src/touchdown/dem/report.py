@@ -129,11 +129,20 @@ def _save_figure(fig: plt.Figure, out_dir: Path, name: str) -> str:
 
 
 def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -> plt.Figure:
+    """Mean, P1 and CE per policy, one panel per (k, sensor) on a shared scale, two panels
+    per row; below them the refinement's histogram and autocorrelation.
+    """
     groups = list(table.groupby([c for c in ("k", "sensor") if c in table], sort=False))
+    ncols = 2
+    nrows = (len(groups) + ncols - 1) // ncols + 1
     fig, axes = plt.subplots(
-        1, len(groups) + 2, figsize=(5.2 * (len(groups) + 2), 4.8), layout="constrained"
+        nrows, ncols, figsize=(7.5 * ncols, 4.6 * nrows), layout="constrained", squeeze=False
     )
-    for ax, (keys, group) in zip(axes, groups, strict=False):
+    values = table[["mean", "P1", "CE"]].to_numpy()
+    lo, hi = float(np.min(values)), float(np.max(values))
+    pad = 0.05 * (hi - lo + 1e-9)
+    for n, (keys, group) in enumerate(groups):
+        ax = axes[n // ncols, n % ncols]
         x = np.arange(len(group))
         for offset, metric, colour in (
             (-0.27, "mean", "C0"),
@@ -141,37 +150,44 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
             (0.27, "CE", "C2"),
         ):
             ax.bar(x + offset, group[metric], width=0.26, label=metric, color=colour)
-        ax.set_xticks(x, group["label"], rotation=60, ha="right", fontsize=8)
+        ax.set_xticks(x, group["label"], rotation=45, ha="right", fontsize=8)
         keys = keys if isinstance(keys, tuple) else (keys,)
+        names = ("k", "sensor")
         ax.set_title(
             "lunar terrain: "
-            + ", ".join(f"{n} = {v}" for n, v in zip(("k", "sensor"), keys, strict=False)),
+            + ", ".join(
+                f"{n} = {v:g}" if isinstance(v, float) else f"{n} = {v}"
+                for n, v in zip(names, keys, strict=False)
+            ),
             fontsize=10,
         )
+        ax.set_ylim(min(lo - pad, 0.0), hi + pad)
         ax.axhline(0, color="0.3", lw=0.8)
         ax.set_ylabel("landing value")
-        ax.legend(fontsize=8)
-    ax = axes[-2]
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=8, ncol=3, loc="lower left")
+    for n in range(len(groups), (nrows - 1) * ncols):
+        axes[n // ncols, n % ncols].axis("off")
+    ax = axes[-1, 0]
     if pooled.size:
         ax.hist(pooled, bins=80, density=True, color="0.6", label="standardised refinement")
         grid = np.linspace(-5, 5, 400)
         ax.plot(grid, stats.norm.pdf(grid), "k-", label="N(0, 1) (SPEC §2)")
         ax.set_yscale("log")
         ax.set_ylim(1e-4, None)
+        ax.set_xlabel("refinement / its std")
+        ax.set_ylabel("density")
         ax.legend(fontsize=8)
     ax.set_title("refinement vs white Gaussian noise", fontsize=10)
-    ax = axes[-1]
+    ax = axes[-1, 1]
     if len(refinement):
         acf = refinement[[f"acf_{lag}" for lag in LAGS]].to_numpy()
         ax.errorbar(
-            LAGS,
-            acf.mean(axis=0),
-            yerr=acf.std(axis=0),
-            marker="o",
-            capsize=3,
+            LAGS, acf.mean(axis=0), yerr=acf.std(axis=0), marker="o", capsize=3,
             label="lunar refinement (mean ± sd over terrains)",
-        )
+        )  # fmt: skip
         ax.axhline(0, color="k", lw=0.8, label="white noise (SPEC §2)")
+        ax.set_xticks(LAGS)
         ax.set_xlabel("lag (cells)")
         ax.set_ylabel("autocorrelation")
         ax.legend(fontsize=8)

@@ -625,6 +625,9 @@ def _look(
     s_new = sensor.sigma_new[alt]
     s2 = world.variance[alt]
     sd = np.sqrt(s2)
+    sampled = world.sampled
+    gaussian = world.gaussian
+    key = world.key
     counter = edits.counter
     for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
         i = ci + sensor.off_di[k]
@@ -632,9 +635,12 @@ def _look(
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
         idx = i * cols + j
-        y = _world_value(world, truth, mu0, sigma0, idx, it)
-        if world.gaussian:
-            obs = y + sd * normal_at(world.key, it, idx, 1 + alt)
+        if sampled:
+            y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
+        else:
+            y = truth[idx]
+        if gaussian:
+            obs = y + sd * normal_at(key, it, idx, 1 + alt)
             var = sigma[idx] * sigma[idx]
             gain = var / (var + s2)
             m = mu[idx] + gain * (obs - mu[idx])
@@ -919,26 +925,44 @@ def _tagged_score(
     sensor: _Sensor,
     coef: float,
     half_beta: float,
-    world: _World,
-    mu0: np.ndarray,
-    sigma0: np.ndarray,
-    it: int,
 ) -> float:
     """Score of a cell on the lazily sensed belief of :func:`search_blackbox_local`.
 
     ``tag[idx] = base + alt`` when the cell's last sensing in this iteration was at ``alt``:
     it then holds μ = prior + w(alt)·Δ and σ = σ_new(alt) (the same floating-point
-    expressions as :func:`_sense` and :func:`_look`; Δ = Ỹ − prior on a drawn world); any
-    older tag means the root belief's score.
+    expressions as :func:`_sense`); any older tag means the root belief's score.
     """
     t = tag[idx]
     if t > base:
         a = t - base
-        if world.sampled:
-            y = mu0[idx] + sigma0[idx] * normal_at(world.key, it, idx, 0)
-            m = sensor.prior[idx] + sensor.weight[a] * (y - sensor.prior[idx])
-        else:
-            m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
+        m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
+        return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
+    return root_score[idx]
+
+
+@njit(cache=True)
+def _tagged_score_drawn(
+    kind: int,
+    idx: int,
+    tag: np.ndarray,
+    base: int,
+    root_score: np.ndarray,
+    sensor: _Sensor,
+    coef: float,
+    half_beta: float,
+    key: int,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    it: int,
+) -> float:
+    """:func:`_tagged_score` on iteration ``it``'s drawn world (``mcts-belief``): Δ = Ỹ − prior
+    with Ỹ = μ0 + σ0·N, in the floating-point order of :func:`_look`.
+    """
+    t = tag[idx]
+    if t > base:
+        a = t - base
+        y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
+        m = sensor.prior[idx] + sensor.weight[a] * (y - sensor.prior[idx])
         return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
     return root_score[idx]
 
@@ -986,7 +1010,8 @@ def _tagged_target(
     sensor: _Sensor,
     order: np.ndarray,
     bound: float,
-    world: _World,
+    sampled: bool,
+    key: int,
     mu0: np.ndarray,
     sigma0: np.ndarray,
     it: int,
@@ -1015,9 +1040,12 @@ def _tagged_target(
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        s = _tagged_score(
-            kind, idx, tag, base, root_score, sensor, coef, half_beta, world, mu0, sigma0, it
-        )
+        if sampled:
+            s = _tagged_score_drawn(
+                kind, idx, tag, base, root_score, sensor, coef, half_beta, key, mu0, sigma0, it
+            )
+        else:
+            s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
         v = s - lam * float(d)
         if v > best or (v == best and idx < target):
             best = v
@@ -1032,9 +1060,12 @@ def _tagged_target(
         row = i * cols
         for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
             idx = row + j
-            s = _tagged_score(
-                kind, idx, tag, base, root_score, sensor, coef, half_beta, world, mu0, sigma0, it
-            )
+            if sampled:
+                s = _tagged_score_drawn(
+                    kind, idx, tag, base, root_score, sensor, coef, half_beta, key, mu0, sigma0, it
+                )
+            else:
+                s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
             v = s - lam * float(di + abs(j - cj))
             if v > best:
                 best = v
@@ -1149,6 +1180,7 @@ def search_blackbox_local(
     Other arguments as there.
     """
     sampled = world.sampled
+    key = world.key
     tree = _new_tree(iterations, z, root)
     sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     n_cells = rows * cols
@@ -1210,7 +1242,7 @@ def search_blackbox_local(
         if alt > 0:
             target = _tagged_target(
                 kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, sensor,
-                order, rise[alt], world, mu0, sigma0, it,
+                order, rise[alt], sampled, key, mu0, sigma0, it,
             )  # fmt: skip
             while alt > 0:
                 cell, moved = _greedy_step(cell, target, rows, cols)
@@ -1223,31 +1255,41 @@ def search_blackbox_local(
                         # still the root belief: this state's rollout is a function of (cell, alt)
                         n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                     continue  # nothing changes: the target stays the argmax (as when frozen)
-                before = _tagged_score(
-                    kind, target, tag, base, root_score, sensor, coef, half_beta, world, mu0,
-                    sigma0, it,
-                )  # fmt: skip
+                if sampled:
+                    before = _tagged_score_drawn(
+                        kind, target, tag, base, root_score, sensor, coef, half_beta, key, mu0,
+                        sigma0, it,
+                    )  # fmt: skip
+                else:
+                    before = _tagged_score(
+                        kind, target, tag, base, root_score, sensor, coef, half_beta
+                    )
                 _tag_footprint(
                     tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
                 )
                 dirty = True
-                after = _tagged_score(
-                    kind, target, tag, base, root_score, sensor, coef, half_beta, world, mu0,
-                    sigma0, it,
-                )  # fmt: skip
+                if sampled:
+                    after = _tagged_score_drawn(
+                        kind, target, tag, base, root_score, sensor, coef, half_beta, key, mu0,
+                        sigma0, it,
+                    )  # fmt: skip
+                else:
+                    after = _tagged_score(
+                        kind, target, tag, base, root_score, sensor, coef, half_beta
+                    )
                 if after >= before and sampled:
                     # only footprint cells can overtake the target; scan them where they may
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
-                    key = alt * n_cells + cell
-                    if not ub_done[key]:
-                        ub_val[key] = _footprint_scan(
+                    fkey = alt * n_cells + cell
+                    if not ub_done[fkey]:
+                        ub_val[fkey] = _footprint_scan(
                             kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
                             coef, half_beta, True,
                         )[1]  # fmt: skip
-                        ub_done[key] = True
-                    if ub_val[key] >= tv:
+                        ub_done[fkey] = True
+                    if ub_val[fkey] >= tv:
                         fi, fv = _footprint_scan(
                             kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
                             coef, half_beta, False,
@@ -1269,7 +1311,7 @@ def search_blackbox_local(
                 else:
                     target = _tagged_target(
                         kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
-                        sensor, order, rise[alt], world, mu0, sigma0, it,
+                        sensor, order, rise[alt], sampled, key, mu0, sigma0, it,
                     )  # fmt: skip
         _memorise(memo, n_pre, cell, lateral)
         value = _world_value(world, truth, mu0, sigma0, cell, it)

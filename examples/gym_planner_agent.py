@@ -1,7 +1,8 @@
 """Touchdown planners as Gymnasium agents, evaluated on the same grids as a random agent.
 
-Each observation is the belief after sensing (SPEC §3), so a planner built by
-touchdown.build_policy acts on it exactly as in the native runner.
+Each observation is the belief after sensing (SPEC §3), so touchdown.env.PolicyAgent runs
+any registered policy on it exactly as the native runner would. At touchdown the info says
+how far the landing fell short of the perfect-information optimum (``regret``).
 
 Run: python examples/gym_planner_agent.py
 """
@@ -10,7 +11,7 @@ import gymnasium
 import numpy as np
 
 import touchdown
-from touchdown.env import belief_of
+from touchdown.env import PolicyAgent
 
 SETTINGS = {"rows": 20, "cols": 20, "z0": 20, "z_upd": 14, "k": 4.0}
 GRIDS = 8
@@ -20,21 +21,21 @@ def evaluate(policy_name):
     """Landing values of one policy on grids 0..GRIDS-1 of base seed 7, through the env."""
     env = gymnasium.make("touchdown/SiteSelection-v0", **SETTINGS)
     rng = np.random.default_rng(0)
-    values = []
+    # One agent for every episode: it rebuilds its policy for each new terrain (oracle-exact
+    # reads the terrain, the others only the belief).
+    agent = None if policy_name == "random" else PolicyAgent(policy_name, env)
+    values, regrets = [], []
     obs, _ = env.reset(seed=7)
     for _ in range(GRIDS):
-        base = env.unwrapped
-        agent = None
-        if policy_name != "random":  # oracle-exact reads the terrain, the others the belief
-            agent = touchdown.build_policy(policy_name, base.episode_params, base.terrain)
         done = False
         while not done:
-            belief, cell, z = belief_of(obs)
-            action = int(rng.integers(5)) if agent is None else agent.act(belief, cell, z)
+            action = int(rng.integers(5)) if agent is None else agent.act(obs)
             obs, reward, done, _, info = env.step(action)
         values.append(info["landing_value"])
+        regrets.append(info["regret"])
         obs, _ = env.reset()
     env.close()
+    assert min(regrets) >= -1e-12  # no policy beats the perfect-information optimum
     return values
 
 

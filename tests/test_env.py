@@ -66,7 +66,7 @@ def test_env_matches_native_runner(spec):
     env = SiteSelectionEnv(**SMALL)
     total, actions, info = run_in_env(env, spec, terrain, PARAMS)
     assert tuple(actions) == native.actions
-    assert info["landing_cell"] == native.landing_cell
+    assert tuple(info["landing_cell"]) == native.landing_cell
     assert info["landing_value"] == native.landing_value
     assert info["lateral_moves"] == native.lateral_moves
     assert total == pytest.approx(native.landing_value, abs=1e-9)
@@ -115,7 +115,7 @@ def test_rewards_charge_saturated_moves():
         rewards.append(reward)
     assert rewards[:-1] == [-params.c_move] * (params.z0 - 1)
     assert rewards[-1] == pytest.approx(terrain.truth[0, 0] - params.c_move)
-    assert info["landing_cell"] == (0, 0)
+    assert tuple(info["landing_cell"]) == (0, 0)
     assert info["lateral_moves"] == params.z0
     assert info["landing_value"] == pytest.approx(terrain.truth[0, 0] - params.c_move * params.z0)
 

@@ -21,6 +21,19 @@ uses, so an environment run and a native sweep land on the same terrains.
 ``reset(seed=s, options={"grid": g})`` picks grid ``g`` directly, and
 ``reset(options={"terrain": terrain})`` lands on a given :class:`~touchdown.terrain.Terrain`.
 An environment never seeded draws its base seed from fresh OS entropy.
+
+Vector environments: ``gymnasium.make_vec(ENV_ID, num_envs=n)`` builds
+:class:`touchdown.vector_env.SiteSelectionVectorEnv` (the registered vector entry point).
+Its ``reset(seed=s)`` gives sub-environment i the base seed ``spawn_seeds(s, n)[i]``,
+drawn from ``SeedSequence(s).spawn(n)``: independent streams, none of them the stream of base
+seed s or of a neighbouring seed, unlike Gymnasium's default ``s + i`` (with which
+``make_vec(seed=123)``'s second environment would replay ``make_vec(seed=124)``'s first).
+A list of seeds is used as given. Every info says which ``seed`` and ``grid`` it came from,
+so ``make_terrain(params, info["seed"], info["grid"])`` redraws its terrain.
+
+Agents: :class:`PolicyAgent` runs any registered policy (``touchdown policies``) on the
+observations, exactly as the native runner would; :class:`FlatObservation` flattens the
+observation to one float vector for standard RL libraries.
 """
 
 from __future__ import annotations
@@ -34,14 +47,16 @@ from gymnasium import spaces
 from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS, is_lateral, move
 from touchdown.params import Params
+from touchdown.planners import Policy, oracle_exact_target
+from touchdown.policies import PolicySpec, build_policy
+from touchdown.registration import ENV_ID, register_env
 from touchdown.sensing import Belief, sense, touchdown
 from touchdown.simulate import landing_value
 from touchdown.terrain import Terrain, make_terrain
 
-#: Registered id of the environment (``gymnasium.make("touchdown:touchdown/SiteSelection-v0")``).
-ENV_ID = "touchdown/SiteSelection-v0"
-
 Observation = dict[str, Any]
+#: ``seed`` / ``grid`` in an info when the terrain was given to reset() and does not say.
+UNKNOWN = -1
 
 
 class SiteSelectionEnv(gym.Env[Observation, np.int64]):
@@ -57,9 +72,13 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
             of §3 after sensing at the current cell and altitude), ``position`` (the cell
             (i, j), ``MultiDiscrete([rows, cols])``) and ``altitude`` (``Discrete(z0 + 1)``).
 
-    Info: at touchdown ``landing_cell`` (i, j), ``landing_value`` v (§1), ``lateral_moves``
-    and ``true_value`` Y(landing cell); before touchdown it holds no truth, only
-    ``lateral_moves`` so far.
+    Info (every value numeric or a string, so vector environments batch it into numeric
+    arrays): every step has ``lateral_moves`` so far, ``seed`` and ``grid`` (where the
+    terrain was drawn, §2; −1 for a given terrain that does not say) and ``sensor`` (§10).
+    At touchdown also ``landing_cell`` (int64 array [i, j]), ``landing_value`` v (§1),
+    ``true_value`` Y(landing cell), ``oracle_value`` (the ``oracle-exact`` optimum of §6 on
+    this terrain) and ``regret`` = oracle_value − return (≥ 0; the return is v). Before
+    touchdown it holds no truth.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -104,6 +123,8 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.altitude = 0
         self.path: list[tuple[int, int]] = []
         self.actions: list[int] = []
+        #: Number of resets so far (a :class:`PolicyAgent` rebuilds its policy on a new one).
+        self.episode = 0
 
     # -- core API ---------------------------------------------------------------------------
 
@@ -147,8 +168,9 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
                     f"terrain shape {terrain.shape} does not match the environment's grid "
                     f"{self.params.shape}; make the environment with rows/cols of the terrain"
                 )
-            self.grid = None
+            self.grid = getattr(terrain, "grid", None)
         self.terrain = terrain
+        self.episode += 1
         self.episode_params = terrain.params_for(self.params, self._explicit)
         self.belief = Belief.initial(terrain, self.episode_params)
         self.cell = self.episode_params.start_cell
@@ -156,7 +178,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.path = [self.cell]
         self.actions = []
         sense(self.belief, terrain, self.cell, self.altitude, self.episode_params)
-        return self._observation(), {"lateral_moves": 0}
+        return self._observation(), self._info()
 
     def step(self, action: Any) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         """Take one decision: move (§1), lower the altitude, then sense or touch down (§3)."""
@@ -174,15 +196,19 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.path.append(self.cell)
         self.altitude -= 1
         lateral = self.lateral_moves
-        info: dict[str, Any] = {"lateral_moves": lateral}
+        info = self._info()
         terminated = self.altitude == 0
         if terminated:
             touchdown(self.belief, self.terrain, self.cell)
             true_value = float(self.terrain.truth[self.cell])
             reward += true_value
-            info["landing_cell"] = self.cell
+            value = landing_value(self.terrain, self.cell, lateral, params.c_move)
+            oracle = oracle_exact_target(self.terrain, params)[1]
+            info["landing_cell"] = np.array(self.cell, dtype=np.int64)
             info["true_value"] = true_value
-            info["landing_value"] = landing_value(self.terrain, self.cell, lateral, params.c_move)
+            info["landing_value"] = value
+            info["oracle_value"] = oracle
+            info["regret"] = oracle - value
         else:
             sense(self.belief, self.terrain, self.cell, self.altitude, params)
         return self._observation(), float(reward), terminated, False, info
@@ -203,19 +229,29 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
             return None
         if self.terrain is None or self.belief is None:
             raise TouchdownError("call reset() before render()")
-        from touchdown.render import frame_rgb
+        from touchdown.frames import frame
 
-        return frame_rgb(
+        return frame(
             self.belief,
             self.terrain,
             self.episode_params,
             path=self.path,
             altitude=self.altitude,
-            title="touchdown/SiteSelection-v0",
-            lateral_moves=self.lateral_moves,
+            title=ENV_ID,
         )
 
     # -- helpers ----------------------------------------------------------------------------
+
+    def _info(self) -> dict[str, Any]:
+        seed = getattr(self.terrain, "seed", None)
+        if seed is None and self.grid is not None:
+            seed = self._base_seed
+        return {
+            "lateral_moves": self.lateral_moves,
+            "seed": UNKNOWN if seed is None else int(seed),
+            "grid": UNKNOWN if self.grid is None else int(self.grid),
+            "sensor": self.episode_params.sensor,
+        }
 
     def _observation(self) -> Observation:
         assert self.belief is not None
@@ -228,9 +264,9 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
 
 
 def belief_of(observation: Observation) -> tuple[Belief, tuple[int, int], int]:
-    """(belief, cell, altitude) of an observation, the arguments of a policy's ``act``.
+    """(belief, cell, altitude) of an observation: the arguments of a policy's ``act``.
 
-    Lets any touchdown policy (``touchdown.build_policy``) act in the environment.
+    The belief is a copy, so a policy may not change the observation through it.
     """
     belief = Belief(
         mu=np.array(observation["mu"], dtype=np.float64),
@@ -240,10 +276,70 @@ def belief_of(observation: Observation) -> tuple[Belief, tuple[int, int], int]:
     return belief, (i, j), int(observation["altitude"])
 
 
-def register_env() -> None:
-    """Register ``touchdown/SiteSelection-v0`` with Gymnasium (idempotent)."""
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="touchdown.env:SiteSelectionEnv")
+class PolicyAgent:
+    """Any registered policy (a spec such as ``"cvar:explore:alpha=0.25"``) as an agent.
+
+    ``agent.act(observation)`` returns the action the policy takes on that observation's
+    belief, position and altitude: the same action the native runner's policy takes on the
+    same terrain (the observation is the belief after sensing, §3). The policy is built for
+    each episode from the environment's current terrain and parameters (``oracle-exact`` and
+    ``mcts-oracle``/``mcts-blackbox`` read the truth through it, as they do natively), so one
+    agent serves every episode of ``env``; pass the environment as ``gymnasium.make`` returns
+    it (wrappers are looked through).
+    """
+
+    def __init__(self, policy: PolicySpec | str, env: gym.Env[Any, Any]):
+        self.spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
+        self.env = env
+        self._episode: int | None = None
+        self._policy: Policy | None = None
+
+    @property
+    def policy(self) -> Policy:
+        """The policy object of the current episode (built on first use)."""
+        base = self.env.unwrapped
+        if not isinstance(base, SiteSelectionEnv) or base.terrain is None:
+            raise TouchdownError("PolicyAgent needs a reset() SiteSelectionEnv")
+        if self._policy is None or self._episode != base.episode:
+            self._policy = build_policy(self.spec, base.episode_params, base.terrain)
+            self._episode = base.episode
+        return self._policy
+
+    def act(self, observation: Observation) -> int:
+        """The policy's action (an index into ``touchdown.ACTIONS``) for ``observation``."""
+        belief, cell, z = belief_of(observation)
+        return int(self.policy.act(belief, cell, z))
+
+
+class FlatObservation(gym.ObservationWrapper[np.ndarray, np.int64, Observation]):
+    """The observation as one float64 vector, for RL libraries that want a flat ``Box``.
+
+    Layout: ``mu`` row-major (rows·cols values), ``sigma`` row-major (rows·cols), then the
+    position i, j and the altitude z: length 2·rows·cols + 3.
+    """
+
+    def __init__(self, env: gym.Env[Observation, np.int64]):
+        super().__init__(env)
+        base = env.unwrapped
+        assert isinstance(base, SiteSelectionEnv)
+        rows, cols = base.params.shape
+        n = rows * cols
+        low = np.concatenate([np.full(n, -np.inf), np.zeros(n), np.zeros(3)])
+        high = np.concatenate(
+            [np.full(2 * n, np.inf), np.array([rows - 1, cols - 1, base.params.z0], float)]
+        )
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+
+    def observation(self, observation: Observation) -> np.ndarray:
+        """Flatten one observation (see the class docstring for the layout)."""
+        return np.concatenate(
+            [
+                np.ravel(observation["mu"]),
+                np.ravel(observation["sigma"]),
+                np.asarray(observation["position"], dtype=np.float64),
+                [float(observation["altitude"])],
+            ]
+        )
 
 
 register_env()

@@ -164,3 +164,32 @@ def test_policy_seed_is_refused_where_it_does_not_apply_or_is_negative():
         td.PolicySpec.parse("mean:policy-seed=3")
     with pytest.raises(TouchdownError, match="policy seed must be >= 0"):
         td.PolicySpec.parse("mcts-belief:policy-seed=-1")
+
+
+@pytest.mark.parametrize("rollout_score", ["mean", "cvar", "entropic-cell"])
+def test_lazy_belief_kernel_equals_the_eager_one_on_the_default_grid(rollout_score, monkeypatch):
+    """On the paper-size descent the lazy-tagged sampling search (footprint bounds, bounded
+    target search) gives exactly the general kernel's actions, visits and Q."""
+    from touchdown.mcts import search
+
+    params = td.Params()
+    terrain = td.make_terrain(params, 0, 3)
+    settings = MCTSSettings(rollout_score=rollout_score, seed=5)
+    lazy, eager = search.search_blackbox_local, search.search_blackbox
+    belief = td.Belief.initial(terrain, params)
+    cell = params.start_cell
+    for z in range(params.z0, 0, -1):
+        sensor_for(params).sense(belief, terrain, cell, z)
+        if z in (24, 19, 12, 6, 2):
+            policy = MCTSPolicy("belief", params, terrain, settings)
+            assert policy._lazy_belief(belief.sigma.ravel(), z, *params.shape)
+            result = policy.search(belief, cell, z)
+            monkeypatch.setattr(
+                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26], a[-1])
+            )
+            forced = MCTSPolicy("belief", params, terrain, settings).search(belief, cell, z)
+            monkeypatch.setattr(search, "search_blackbox_local", lazy)
+            assert forced.action == result.action
+            np.testing.assert_array_equal(forced.visits, result.visits)
+            np.testing.assert_array_equal(forced.q, result.q)
+        cell = (min(cell[0] + 1, params.rows - 1), cell[1])

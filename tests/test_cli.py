@@ -352,3 +352,6 @@ def test_terrain_repr_is_short_and_says_what_matters():
     assert "shape=(40, 50)" in text
     assert f"{t.truth.min():.3g}" in text and f"{t.truth.max():.3g}" in text
     assert "start=" in text and "sigma_noise=" in text
+    assert "seed=3" in text and "grid=2" in text
+    bare = repr(type(t)(t.prior, t.refinement, start=(1, 2), sigma_noise=2.0))
+    assert "start=(1, 2)" in bare and "sigma_noise=2.0" in bare and "seed=" not in bare

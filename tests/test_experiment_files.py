@@ -161,21 +161,25 @@ def test_fifo_makespan_does_not_split_a_task_among_workers():
 
 
 def test_estimate_comes_from_a_timed_pilot(monkeypatch):
-    """Each (policy, regime) is piloted once on a few grids and scaled by each task's grids."""
+    """Each (policy set, regime) is piloted on a few one-grid tasks; costs scale by grids."""
     exp = _parse(study=[{**STUDY, "grids": 12, "block": 4, "k": [0, 15], "sigma_noise": [5]}])
     tasks = plan_tasks(exp)
-    piloted: list[tuple[str, float, int]] = []
+    piloted: list[tuple[tuple[str, ...], float, int, int]] = []
 
     def counting(task):  # stands in for running the episodes: the clock below is the cost
-        piloted.append((task.policies[0].key, task.params.k, task.last - task.first))
+        keys = tuple(p.key for p in task.policies)
+        piloted.append((keys, task.params.k, task.first, task.last))
 
     ticks = iter(range(1000))
     monkeypatch.setattr(runner, "run_task", counting)
     monkeypatch.setattr(runner.time, "perf_counter", lambda: float(next(ticks)))
     seconds = estimate_seconds(tasks, workers=1, pilot_grids=3)
-    timed = [p for p in piloted if p[2] == 3]
-    # one timed pilot per (policy, regime), warm-up once per policy
-    assert sorted(timed) == sorted((p, k, 3) for p in ("mean", "oracle-exact") for k in (0.0, 15.0))
-    assert [p for p in piloted if p[2] == 1] == [("mean", 0.0, 1), ("oracle-exact", 0.0, 1)]
-    # each pilot "takes" 1 s for 3 grids: 2 policies x 2 regimes x 12 grids / 3 s per grid
-    assert seconds == pytest.approx(2 * 2 * 12 / 3)
+    both = ("mean", "oracle-exact")
+    # one warm-up grid, then grids 0, 1, 2 of each regime, every pilot with the whole set
+    assert piloted == [(both, 0.0, 0, 1)] + [
+        (both, k, g, g + 1) for k in (0.0, 15.0) for g in range(3)
+    ]
+    # each pilot grid "takes" 1 s: 2 regimes x 12 grids x 1 s, on one worker
+    assert seconds == pytest.approx(2 * 12)
+    # on 4 workers: 6 tasks of 4 s each, first-in first-out, finish after 8 s
+    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(8.0)

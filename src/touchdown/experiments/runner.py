@@ -14,10 +14,11 @@ import os
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from touchdown.errors import TouchdownError
@@ -153,30 +154,30 @@ PILOT_GRIDS = 3
 def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> float:
     """Estimated wall time of ``tasks`` on ``workers`` workers, from a short timed pilot.
 
-    The pilot runs every distinct (policy, regime) of the tasks on its first ``pilot_grids``
-    grids (after one untimed warm-up episode per policy, which loads compiled code), the way a
-    task runs them (rows built, frame made). Each task's cost is its grids times the per-grid
-    cost of its policies; the tasks are then scheduled first-in first-out on the workers as
-    the executors hand them out, so one long task is not divided among idle workers.
+    For every distinct (policy set, regime) of the tasks the pilot runs the task's policies on
+    its first ``pilot_grids`` grids, one timed one-grid task per grid, exactly as a task runs
+    them (terrain drawn, rows built, frame made), after one untimed warm-up grid per policy set
+    that loads compiled code. The median of those times is the per-grid cost, so one grid
+    slowed by a busy machine does not dominate. Each task's cost is its grids times that
+    per-grid cost; the tasks are then scheduled first-in first-out on the workers as the
+    executors hand them out, so one long task is not divided among idle workers.
     """
-    per_grid: dict[tuple[str, Params], float] = {}
-    warm: set[str] = set()
+    per_grid: dict[tuple[tuple[PolicySpec, ...], Params], float] = {}
+    warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
-        cost = 0.0
-        for spec in task.policies:
-            key = (spec.key, task.params)
-            if key not in per_grid:
-                if spec.key not in warm:
-                    run_task(Task(task.study, task.role, task.params, task.seed, 0, 1, (spec,)))
-                    warm.add(spec.key)
-                n = max(1, min(pilot_grids, task.last - task.first))
-                probe = Task(task.study, task.role, task.params, task.seed, 0, n, (spec,))
+        key = (task.policies, task.params)
+        if key not in per_grid:
+            if task.policies not in warm:
+                run_task(replace(task, first=0, last=1))
+                warm.add(task.policies)
+            times = []
+            for grid in range(max(1, min(pilot_grids, task.last - task.first))):
                 t0 = time.perf_counter()
-                run_task(probe)
-                per_grid[key] = (time.perf_counter() - t0) / n
-            cost += per_grid[key] * (task.last - task.first)
-        costs.append(cost)
+                run_task(replace(task, first=grid, last=grid + 1))
+                times.append(time.perf_counter() - t0)
+            per_grid[key] = float(np.median(times))
+        costs.append(per_grid[key] * (task.last - task.first))
     return fifo_makespan(costs, workers)
 
 

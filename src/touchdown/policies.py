@@ -230,11 +230,29 @@ Builder = Callable[[PolicySpec, Params, Terrain], Policy]
 POLICY_BUILDERS: dict[str, Builder] = {}
 
 
-def register_policy(name: str, builder: Builder, label: str | None = None) -> None:
-    """Register a policy name (one line per new planner)."""
+#: Policies that apply only under some sensor models (§10, §11): name → those sensors.
+POLICY_SENSORS: dict[str, tuple[str, ...]] = {}
+
+
+def register_policy(
+    name: str,
+    builder: Builder,
+    label: str | None = None,
+    sensors: tuple[str, ...] | None = None,
+) -> None:
+    """Register a policy name (one line per new planner); ``sensors`` names the only sensor
+    models it applies under (``None``: every sensor).
+    """
     POLICY_BUILDERS[name] = builder
     if label is not None:
         LABELS[name] = label
+    if sensors is not None:
+        POLICY_SENSORS[name] = tuple(sensors)
+
+
+def applies_under(spec: PolicySpec, sensor: str) -> bool:
+    """Whether the policy of ``spec`` runs under the sensor model ``sensor``."""
+    return sensor in POLICY_SENSORS.get(spec.name, (sensor,))
 
 
 def policy_names() -> list[str]:
@@ -266,7 +284,9 @@ def _one_step(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 
 
 register_policy("oracle-exact", lambda spec, params, terrain: OracleExact(params, terrain))
-register_policy("decode", lambda spec, params, terrain: DecodePlanner(params, terrain))
+register_policy(
+    "decode", lambda spec, params, terrain: DecodePlanner(params, terrain), sensors=("designed",)
+)
 
 #: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (
@@ -281,11 +301,20 @@ HEURISTIC_POLICIES: tuple[str, ...] = (
 )
 
 # The UCT baselines of SPEC §6 (touchdown.mcts imports the model, never this module's users).
-from touchdown.mcts import VARIANTS as _MCTS_VARIANTS  # noqa: E402
-from touchdown.mcts import build_mcts_policy as _build_mcts_policy  # noqa: E402
+# Their names are registered here; the compiled search (and numba) is imported when the
+# first one is built.
+from touchdown.mcts.settings import VARIANTS as _MCTS_VARIANTS  # noqa: E402
+
+
+def _build_mcts(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``mcts-<variant>`` (imports the compiled search on first use)."""
+    from touchdown.mcts.policies import build_mcts_policy
+
+    return build_mcts_policy(spec, params, terrain)
+
 
 for _variant in _MCTS_VARIANTS:
-    register_policy(f"mcts-{_variant}", _build_mcts_policy)
+    register_policy(f"mcts-{_variant}", _build_mcts)
 
 #: The five MCTS policies of the paper's figures (SPEC §6, §8).
 MCTS_POLICIES: tuple[str, ...] = (
@@ -321,3 +350,8 @@ def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
         else:
             specs.append(PolicySpec.parse(item))
     return specs
+
+
+#: The builders registered by this module, before any user registration: a name whose
+#: builder is still this one is the built-in policy (the batched engine runs those).
+BUILTIN_BUILDERS: dict[str, Builder] = dict(POLICY_BUILDERS)

@@ -31,6 +31,8 @@ class EpisodeRecord:
         landing_cell: Where the lander touched down.
         landing_value: v = Y(landing) − c_move × lateral_moves (§1).
         lateral_moves: Number of lateral actions, saturated ones included.
+        load_seconds: Wall time of building the policy (loading compiled kernels included),
+            kept out of ``step_seconds``; 0 for a policy object built by the caller.
         sensor: The sensor model of the episode (§10).
         noise_seed: (seed, grid) of the observation noise the episode's world used (§10).
 
@@ -44,6 +46,7 @@ class EpisodeRecord:
     landing_cell: tuple[int, int]
     landing_value: float
     lateral_moves: int
+    load_seconds: float = 0.0
     sensor: str = "designed"
     noise_seed: tuple[int, int] = (0, 0)
 
@@ -63,6 +66,7 @@ class EpisodeRecord:
             "path": [list(c) for c in self.path],
             "targets": [None if t is None else list(t) for t in self.targets],
             "step_seconds": list(self.step_seconds),
+            "load_seconds": self.load_seconds,
             "sensor": self.sensor,
             "noise_seed": list(self.noise_seed),
         }
@@ -88,10 +92,13 @@ def run_episode(
     must match the terrain's shape (see :meth:`Terrain.params_for`); its ``sensor`` makes the
     looks (§10). ``observe(belief, cell, z)``, if given, is called after every look.
     """
+    load_seconds = 0.0
     if isinstance(policy, (PolicySpec, str)):
         spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
         name = spec.key
+        t0 = time.perf_counter()
         agent = build_policy(spec, params, terrain)
+        load_seconds = time.perf_counter() - t0
     else:
         name = getattr(policy, "name", type(policy).__name__)
         agent = policy
@@ -137,6 +144,7 @@ def run_episode(
         landing_cell=cell,
         landing_value=landing_value(terrain, cell, lateral, params.c_move),
         lateral_moves=lateral,
+        load_seconds=load_seconds,
         sensor=params.sensor,
         noise_seed=terrain.noise_seed,
     )

@@ -183,3 +183,40 @@ def test_estimate_comes_from_a_timed_pilot(monkeypatch):
     assert seconds == pytest.approx(2 * 12)
     # on 4 workers: 6 tasks of 4 s each, first-in first-out, finish after 8 s
     assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(8.0)
+
+
+@pytest.mark.parametrize(
+    ("body", "needle"),
+    [
+        ("[params]\nz_upp = 3\n", "did you mean 'z_upd'?"),
+        ("[[study]]\nname = 'a'\ngrdis = 2\npolicies = ['mean']\n", "did you mean 'grids'?"),
+        (
+            "[[study]]\nname = 'a'\nk = [1]\nregimes = [[1, 2]]\npolicies = ['mean']\n",
+            "either regimes or k/sigma_noise",
+        ),
+        ("[[study]]\nname = 'a'\npolicies = ['meen']\n", "did you mean 'mean'?"),
+    ],
+)
+def test_run_refuses_a_bad_file_in_one_line_exit_2(tmp_path, capsys, body, needle):
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    code = main(["run", str(path), "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("touchdown: error: ") and needle in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_refuses_a_changed_resume_in_one_line_exit_2(tmp_path, capsys):
+    path = tmp_path / "exp.toml"
+    text = "[params]\nrows = 9\ncols = 9\nz0 = 6\n[[study]]\nname = 'a'\ngrids = 2\n"
+    path.write_text(text + "policies = ['mean']\n")
+    out = str(tmp_path / "out")
+    assert main(["run", str(path), "--out", out, "--executor", "serial"]) == 0
+    capsys.readouterr()
+    path.write_text(text.replace("z0 = 6", "z0 = 7") + "policies = ['mean']\n")
+    code = main(["run", str(path), "--out", out, "--executor", "serial", "--resume"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1
+    assert "[params] z0 was 6, now 7; resume refused" in lines[0]

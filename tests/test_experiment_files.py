@@ -181,8 +181,12 @@ def test_estimate_comes_from_a_timed_pilot(monkeypatch):
     ]
     # each pilot grid "takes" 1 s: 2 regimes x 12 grids x 1 s, on one worker
     assert seconds == pytest.approx(2 * 12)
-    # on 4 workers: 6 tasks of 4 s each, first-in first-out, finish after 8 s
+    # on 4 workers (of 4 cores): 6 tasks of 4 s each, first-in first-out, done after 8 s
+    monkeypatch.setattr(runner.os, "cpu_count", lambda: 4)
     assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(8.0)
+    # 4 workers on 2 cores run like 2 workers: 3 rounds of 4 s
+    monkeypatch.setattr(runner.os, "cpu_count", lambda: 2)
+    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(12.0)
 
 
 @pytest.mark.parametrize(

@@ -183,7 +183,8 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
     that loads compiled code. The median of those times is the per-grid cost, so one grid
     slowed by a busy machine does not dominate. Each task's cost is its grids times that
     per-grid cost; the tasks are then scheduled first-in first-out on the workers as the
-    executors hand them out, so one long task is not divided among idle workers.
+    executors hand them out, so one long task is not divided among idle workers, and more
+    workers than the machine has cores run no faster than that many.
     """
     per_grid: dict[tuple[tuple[PolicySpec, ...], Params], float] = {}
     warm: set[tuple[PolicySpec, ...]] = set()
@@ -201,7 +202,7 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
                 times.append(time.perf_counter() - t0)
             per_grid[key] = float(np.median(times))
         costs.append(per_grid[key] * (task.last - task.first))
-    return fifo_makespan(costs, workers)
+    return fifo_makespan(costs, min(workers, os.cpu_count() or workers))
 
 
 def fifo_makespan(costs: list[float], workers: int) -> float:

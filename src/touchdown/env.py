@@ -321,7 +321,10 @@ class FlatObservation(gym.ObservationWrapper[np.ndarray, np.int64, Observation])
     def __init__(self, env: gym.Env[Observation, np.int64]):
         super().__init__(env)
         base = env.unwrapped
-        assert isinstance(base, SiteSelectionEnv)
+        if not isinstance(base, SiteSelectionEnv):
+            raise TouchdownError(
+                f"FlatObservation wraps a SiteSelectionEnv, got {type(base).__name__}"
+            )
         rows, cols = base.params.shape
         n = rows * cols
         low = np.concatenate([np.full(n, -np.inf), np.zeros(n), np.zeros(3)])

@@ -4,7 +4,7 @@
 so a search can draw a cell's value lazily, only where an iteration needs it, and the same
 (key, iteration, cell, tag) always gives the same number. A splitmix64 hash of the integers
 picks one of :data:`TABLE_SIZE` equiprobable normal quantiles Φ⁻¹((m + ½)/TABLE_SIZE): a
-stratified discrete normal (variance 1 − 2e-4, tails cut at ±4.33) that costs a hash and a
+stratified discrete normal (variance 1 − 2e-5, tails cut at ±4.32) that costs a hash and a
 load instead of a logarithm and a cosine — the draws are the searches' inner loop. The plain
 twin :func:`normal_at_plain` gives the same numbers for the reference search. ``key`` comes
 from the policy's own stream (``--policy-seed``), never the terrain's or the world's noise.

@@ -1,8 +1,10 @@
 """Per-decision compute time (the paper's compute-time table, SPEC §7/§8 product (b)).
 
 Runs each heuristic policy on the same ``--episodes`` default-parameter grids (seed 0) in this
-single process and prints the mean and median wall time of a decision alone (sensing and
-motion excluded), in milliseconds. Run: ``.venv/bin/python benchmarks/step_time.py``.
+single process, under each sensor model of ``--sensors`` (SPEC §10), and prints the mean and
+median wall time of a decision alone (sensing and motion excluded), in milliseconds, and the
+ratio of each sensor's median to the first sensor's. Run:
+``.venv/bin/python benchmarks/step_time.py``.
 """
 
 from __future__ import annotations
@@ -47,18 +49,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--policies", default=",".join(HEURISTIC_POLICIES))
+    parser.add_argument("--sensors", default="designed,gaussian")
     args = parser.parse_args()
-    params = Params()
+    sensors = args.sensors.split(",")
     print(f"# decision time, {args.episodes} episodes, default parameters, {cpu_name()}")
-    print(f"| {'policy':<42} | {'mean (ms)':>9} | {'median (ms)':>11} | {'p99 (ms)':>8} |")
-    print(f"|{'-' * 44}|{'-' * 11}|{'-' * 13}|{'-' * 10}|")
+    print(f"# load average at start: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(
+        f"| {'policy':<42} | {'sensor':<9} | {'mean (ms)':>9} | {'median (ms)':>11} | "
+        f"{'p99 (ms)':>8} | {'median ratio':>12} |"
+    )
+    print(f"|{'-' * 44}|{'-' * 11}|{'-' * 11}|{'-' * 13}|{'-' * 10}|{'-' * 14}|")
     for text in args.policies.split(","):
         spec = PolicySpec.parse(text)
-        ms = measure(spec, params, args.episodes) * 1e3
-        print(
-            f"| {spec.label + ' (' + spec.key + ')':<42} | {ms.mean():9.4f} | "
-            f"{np.median(ms):11.4f} | {np.percentile(ms, 99):8.4f} |"
-        )
+        first = None
+        for sensor in sensors:
+            ms = measure(spec, Params(sensor=sensor), args.episodes) * 1e3
+            median = float(np.median(ms))
+            first = median if first is None else first
+            print(
+                f"| {spec.label + ' (' + spec.key + ')':<42} | {sensor:<9} | {ms.mean():9.4f} | "
+                f"{median:11.4f} | {np.percentile(ms, 99):8.4f} | {median / first:12.2f} |"
+            )
 
 
 if __name__ == "__main__":

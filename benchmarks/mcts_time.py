@@ -24,7 +24,7 @@ from touchdown.grid import ACTIONS, NONE, move, step_toward_table
 from touchdown.mcts import MCTSPolicy, MCTSSettings
 
 ROOT = Path(__file__).resolve().parents[1]
-VARIANTS = ("mean", "cvar", "entropic-max", "oracle", "blackbox")
+VARIANTS = ("mean", "cvar", "entropic-max", "oracle", "blackbox", "belief")
 TARGET_MS = {"blackbox": 6.0}
 
 
@@ -233,17 +233,23 @@ def main() -> None:
     parser.add_argument("--pomdp-decisions", type=int, default=10)
     parser.add_argument("--skip-cold", action="store_true", help="skip the JIT/CLI section")
     parser.add_argument(
+        "--sensor",
+        default="designed",
+        help="sensor model of the episodes (designed, gaussian); the targets are for designed",
+    )
+    parser.add_argument(
         "--variants",
         default=",".join(VARIANTS),
         help="comma-separated MCTS variants to time (e.g. 'blackbox'); the JIT/CLI and "
-        "pomdp-py sections run only with all five",
+        "pomdp-py sections run only with all six",
     )
     args = parser.parse_args()
     variants = tuple(v for v in args.variants.split(",") if v)
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
         parser.error(f"unknown variants {unknown} (known: {', '.join(VARIANTS)})")
-    params = Params()
+    params = Params(sensor=args.sensor)
+    print(f"sensor: {params.sensor}")
     print(f"load average at start: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     decision_times(args.episodes, params, variants)
     if set(variants) != set(VARIANTS):

@@ -97,18 +97,15 @@ def test_mcts_oracle_reaches_oracle_exact_on_a_small_grid():
 def test_more_iterations_do_not_widen_the_oracle_gap():
     # Measured, not monotone in general: UCT picks the highest *mean* Q with c = 3 on values
     # of range ~20, so between ~100 and ~700 iterations the mean gap can rise (see the report).
+    # From 10 to the paper's 700 and on to 20,000 it does not.
     params = Params(rows=7, cols=7, z0=6, z_upd=6)
-    few = _oracle_gaps(params, 10, range(20), 100).mean()
-    paper = _oracle_gaps(params, 700, range(20), 100).mean()
-    assert paper <= few
-
-
-@pytest.mark.slow
-def test_many_iterations_do_not_widen_the_oracle_gap():
-    params = Params(rows=7, cols=7, z0=6, z_upd=6)
-    paper = _oracle_gaps(params, 700, range(20), 100).mean()
-    many = _oracle_gaps(params, 20_000, range(20), 100).mean()
-    assert many <= paper + 1e-12
+    few = _oracle_gaps(params, 10, range(20), 100)
+    paper = _oracle_gaps(params, 700, range(20), 100)
+    many = _oracle_gaps(params, 20_000, range(20), 100)
+    assert np.all(many >= -1e-12)
+    assert paper.mean() <= few.mean()
+    assert many.mean() <= paper.mean() + 1e-12
+    assert many.mean() < few.mean()  # the search does converge toward the oracle
 
 
 def test_blackbox_with_zero_refinement_is_oracle_on_the_prior():

@@ -179,14 +179,29 @@ def test_exploratory_is_the_brute_force_argmax(name, brute):
 
 
 @pytest.mark.parametrize("name", SCORE_NAMES)
-def test_exploratory_with_zero_weight_is_greedy(name):
-    for seed in range(3):
-        params = Params(rows=11, cols=11, z0=10, z_upd=8, lambda_explore=0.0)
-        terrain = make_terrain(params, seed)
-        greedy = run_episode(PolicySpec(name), terrain, params)
-        explore = run_episode(PolicySpec(name, explore=True), terrain, params)
-        assert explore.actions == greedy.actions
-        assert explore.targets == greedy.targets
+def test_exploratory_with_zero_weight_is_greedy(name, brute):
+    # Only beliefs where a nonzero λ_explore moves the target (so the gain matters): there
+    # λ_explore = 0 must give the independent brute-force greedy target, and λ_explore = 1
+    # the brute-force exploratory one.
+    found = 0
+    for rng, shape, cell, z in cases(300, seed=13):
+        params = Params(
+            rows=shape[0], cols=shape[1], z0=10, z_upd=6, k=2.0, theta=math.pi / 5,
+            lambda_explore=0.0, alpha=0.4,
+        )  # fmt: skip
+        belief = random_belief(rng, shape, params.sigma_noise)
+        greedy, greedy_action = brute_plan(name, belief, cell, z, params, brute)
+        exploring, _ = brute_plan(name, belief, cell, z, params, brute, lam_explore=1.0)
+        if exploring == greedy:
+            continue
+        found += 1
+        zero = OneStepPlanner(params, name, explore=True)
+        assert zero.act(belief, cell, z) == greedy_action
+        assert zero.last_target == greedy[0] * shape[1] + greedy[1]
+        one = OneStepPlanner(params.with_(lambda_explore=1.0), name, explore=True)
+        one.act(belief, cell, z)
+        assert one.last_target == exploring[0] * shape[1] + exploring[1]
+    assert found >= 10  # the cases do discriminate
 
 
 def brute_oracle(terrain, params, brute):
@@ -292,13 +307,23 @@ def test_greedy_on_an_edge_target_holds():
 
 
 def test_sensing_feeds_the_planner():
-    # The planner sees the refined belief: after sensing, μ = prior + w·refinement.
-    params = Params(rows=7, cols=7, z0=5, z_upd=5, k=0.0, theta=math.pi / 4)
-    terrain = make_terrain(params, 2)
+    # A bright refinement the prior hides: the planner ignores it before the look and targets
+    # it after, because the look wrote μ = prior + w·refinement there.
+    params = Params(rows=7, cols=7, z0=5, z_upd=5, k=0.0, theta=math.pi / 4, c_move=0.0)
+    prior = np.zeros((7, 7))
+    prior[1, 2] = 1.0  # the best cell on the prior, reachable from (3, 3) at z = 3
+    refinement = np.zeros((7, 7))
+    refinement[4, 4] = 10.0  # inside F((3, 3), 3): distance √2 ≤ 3·tan(π/4)
+    terrain = Terrain(prior=prior, refinement=refinement)
     belief = Belief.initial(terrain, params)
+    planner = OneStepPlanner(params, "mean")
+    assert planner.act(belief, (3, 3), 3) == 0  # up, toward (1, 2)
+    assert planner.last_target == 1 * 7 + 2
     sense(belief, terrain, (3, 3), 3, params)
     w = schedule(3, 5, 0.0)
-    assert belief.mu[3, 3] == pytest.approx(terrain.prior[3, 3] + w * terrain.refinement[3, 3])
+    assert belief.mu[4, 4] == pytest.approx(w * 10.0)
+    assert planner.act(belief, (3, 3), 3) == 1  # down, toward (4, 4): rows first on a tie
+    assert planner.last_target == 4 * 7 + 4
 
 
 @pytest.mark.parametrize("explore", [False, True])

@@ -32,12 +32,17 @@ EPISODE_COLUMNS: tuple[str, ...] = (
 )
 
 
+#: Whether :func:`episode_rows` runs the closed-form policies on the batched engine when not
+#: told (``benchmarks/sweep_time.py`` turns it off to time the old runner).
+BATCHED_BY_DEFAULT = True
+
+
 def episode_rows(
     params: Params,
     specs: Sequence[PolicySpec],
     seed: int,
     grids: Iterable[int],
-    batched: bool = True,
+    batched: bool | None = None,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
@@ -45,8 +50,8 @@ def episode_rows(
     and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps. Rows come
     grid by grid, policies in ``specs`` order.
 
-    With ``batched`` (the default) every policy the compiled engine runs
-    (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and exploratory,
+    With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the compiled
+    engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and exploratory,
     ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
     :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
     ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
@@ -54,6 +59,7 @@ def episode_rows(
     policy (custom scores, MCTS) runs through ``run_episode``.
     """
     grids = [int(g) for g in grids]
+    batched = BATCHED_BY_DEFAULT if batched is None else batched
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
     plans: list[Any] = [None] * len(specs)
     if batched and grids:
@@ -65,15 +71,16 @@ def episode_rows(
         block = grids[lo : lo + chunk]
         terrains = [make_terrain(params, seed, grid) for grid in block]
         if any(plan is not None for plan in plans):
-            from touchdown.engine import oracle_values, run_batch
+            from touchdown.engine import Block, oracle_values, run_batch
 
-            oracle = [float(v) for v in oracle_values(terrains, params)]
+            stacked = Block.of(terrains)
+            oracle = [float(v) for v in oracle_values(stacked, params)]
         else:
             oracle = [oracle_exact_target(t, params)[1] for t in terrains]
         for s, spec in enumerate(specs):
             plan = plans[s]
             if plan is not None:
-                result = run_batch(plan, terrains)
+                result = run_batch(plan, stacked)
                 ms = result.seconds * 1e3 / (len(block) * params.z0)
                 for g, grid in enumerate(block):
                     rows_of[(lo + g, s)] = _row(

@@ -11,7 +11,7 @@ else — a custom score, a re-registered name, an MCTS policy, another sensor �
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -120,26 +120,58 @@ def _stack(terrains: list[Terrain], field: str) -> NDArray[np.float64]:
                      for t in terrains])  # fmt: skip
 
 
-def _kernel_args(plan: BatchSpec, terrains: list[Terrain]) -> tuple[Any, ...]:
+@dataclass(frozen=True)
+class Block:
+    """A block of G terrains as the kernel reads them, stacked once for every policy.
+
+    Attributes:
+        terrains: The terrains, in order.
+        prior: ``[G, rows * cols]`` μ_init.
+        refinement: ``[G, rows * cols]`` Δ.
+        truth: ``[G, rows * cols]`` Y.
+
+    """
+
+    terrains: tuple[Terrain, ...]
+    prior: NDArray[np.float64]
+    refinement: NDArray[np.float64]
+    truth: NDArray[np.float64]
+    _noise: dict[int, NDArray[np.float64]] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def of(cls, terrains: list[Terrain] | tuple[Terrain, ...]) -> Block:
+        """Stack ``terrains`` (all of one shape)."""
+        items = list(terrains)
+        return cls(
+            tuple(items), _stack(items, "prior"), _stack(items, "refinement"),
+            _stack(items, "truth"),
+        )  # fmt: skip
+
+    def noise(self, z0: int) -> NDArray[np.float64]:
+        """``[G, z0, rows * cols]`` observation noise of §10 (drawn by each terrain, cached)."""
+        if z0 not in self._noise:
+            n = self.prior.shape[1]
+            stacked = [t.observation_noise(z0).reshape(z0, n) for t in self.terrains]
+            self._noise[z0] = np.stack(stacked)
+        return self._noise[z0]
+
+
+def _kernel_args(plan: BatchSpec, block: Block) -> tuple[Any, ...]:
     p = plan.params
-    n = len(terrains)
     if plan.sensor == batch.SENSOR_GAUSSIAN and plan.mode != batch.MODE_ORACLE:
-        noise = np.stack(
-            [t.observation_noise(p.z0).reshape(p.z0, p.rows * p.cols) for t in terrains]
-        )
+        noise = block.noise(p.z0)
     else:
-        noise = np.zeros((n, 1, 1))
+        noise = np.zeros((len(block.terrains), 1, 1))
     off_ptr, off_di, off_dj = footprint_offsets(p.z0, p.theta, max(p.rows, p.cols) - 1)
     weight = np.array([schedule(z, p.z_upd, p.k) for z in range(p.z0 + 1)])
     sigma_new = np.array([sigma_after(z, p) for z in range(p.z0 + 1)])
     variance = measurement_variance(p)
     return (
-        plan.mode, plan.kind, plan.explore, plan.sensor,
-        _stack(terrains, "prior"), _stack(terrains, "refinement"), _stack(terrains, "truth"),
-        noise, p.rows, p.cols, p.z0, p.z_upd, p.start_cell[0] * p.cols + p.start_cell[1],
-        float(p.c_move), float(p.travel_weight), float(p.lambda_explore), float(plan.coef),
-        0.5 * p.beta, float(p.sigma_noise), off_ptr, off_di, off_dj, weight, sigma_new,
-        variance, np.sqrt(variance),
+        plan.mode, plan.kind, plan.explore, plan.sensor, block.prior, block.refinement,
+        block.truth, noise, p.rows, p.cols, p.z0, p.z_upd,
+        p.start_cell[0] * p.cols + p.start_cell[1], float(p.c_move), float(p.travel_weight),
+        float(p.lambda_explore), float(plan.coef), 0.5 * p.beta, float(p.sigma_noise), off_ptr,
+        off_di, off_dj, weight, sigma_new, variance, np.sqrt(variance),
     )  # fmt: skip
 
 
@@ -158,19 +190,22 @@ def load_kernels() -> None:
     terrain = Terrain(prior=np.zeros((2, 2)), refinement=np.ones((2, 2)))
     plan = batch_spec(PolicySpec("mean"), params)
     assert plan is not None
-    batch.run_block(*_kernel_args(plan, [terrain]))
-    truth = _stack([terrain], "truth")
-    batch.oracle_values(truth, 2, 2, 0, 2, 0.01)
+    block = Block.of([terrain])
+    batch.run_block(*_kernel_args(plan, block))
+    batch.oracle_values(block.truth, 2, 2, 0, 2, 0.01)
 
 
-def run_batch(plan: BatchSpec, terrains: list[Terrain]) -> BatchResult:
-    """Run the policy ``plan`` on every terrain (each of ``plan.params``' shape)."""
+def run_batch(plan: BatchSpec, terrains: list[Terrain] | Block) -> BatchResult:
+    """Run the policy ``plan`` on every terrain (each of ``plan.params``' shape); a
+    :class:`Block` saves restacking the terrains for every policy.
+    """
     load_kernels()
     p = plan.params
-    for t in terrains:
+    block = terrains if isinstance(terrains, Block) else Block.of(terrains)
+    for t in block.terrains:
         if t.shape != p.shape:
             raise ValueError(f"terrain shape {t.shape} does not match params {p.shape}")
-    args = _kernel_args(plan, terrains)
+    args = _kernel_args(plan, block)
     t0 = time.perf_counter()
     land, value, lateral = batch.run_block(*args)
     seconds = time.perf_counter() - t0
@@ -178,13 +213,13 @@ def run_batch(plan: BatchSpec, terrains: list[Terrain]) -> BatchResult:
     return BatchResult(cells, value, lateral, seconds)
 
 
-def oracle_values(terrains: list[Terrain], params: Params) -> NDArray[np.float64]:
+def oracle_values(terrains: list[Terrain] | Block, params: Params) -> NDArray[np.float64]:
     """``[G]`` oracle-exact values (§6) of the terrains, as
     :func:`touchdown.planners.oracle_exact_target` gives them.
     """
     load_kernels()
     start = params.start_cell[0] * params.cols + params.start_cell[1]
-    truth = _stack(terrains, "truth")
+    truth = (terrains if isinstance(terrains, Block) else Block.of(terrains)).truth
     return batch.oracle_values(
         truth, params.rows, params.cols, start, params.z0, float(params.c_move)
     )

@@ -32,7 +32,6 @@ from touchdown.kernels import (
     move,
     pairwise_sum,
     step_toward,
-    step_toward_offset,
 )
 
 MODE_PLANNER, MODE_DECODE, MODE_ORACLE = 0, 1, 2
@@ -157,17 +156,41 @@ def _gains(
     off_ptr: np.ndarray,
     off_di: np.ndarray,
     off_dj: np.ndarray,
+    half: np.ndarray,
+    sigma_noise: float,
     sigma_new: np.ndarray,
     variance: np.ndarray,
     gains: np.ndarray,
+    window: np.ndarray,
     buf: np.ndarray,
 ) -> bool:
     """G_t(a) of §5 into ``gains`` (``[5]``); whether any is nonzero.
 
-    Each footprint F(T(s, a), z − 1) is summed in row-major order by :func:`pairwise_sum`,
-    as :func:`touchdown.planners.exploration_gain` sums it.
+    σ − σ' times μ is computed once on the window holding the five footprints (``half`` is
+    the footprint half-width per altitude); each footprint F(T(s, a), z − 1) is then summed
+    in row-major order by :func:`pairwise_sum`, as
+    :func:`touchdown.planners.exploration_gain` sums it.
     """
     zn = z - 1
+    if sensor == SENSOR_DESIGNED:
+        if sigma_new[zn] >= sigma_noise:
+            return False  # no σ exceeds σ_noise, so σ' = min(σ, σ_new) = σ: every gain is 0
+    elif math.isinf(variance[zn]):
+        return False  # no information: σ' = σ, every gain is exactly zero
+    ci = cell // cols
+    cj = cell % cols
+    r = half[zn] + 1
+    i0 = max(ci - r, 0)
+    i1 = min(ci + r, rows - 1)
+    j0 = max(cj - r, 0)
+    j1 = min(cj + r, cols - 1)
+    width = j1 - j0 + 1
+    for i in range(i0, i1 + 1):
+        row = i * cols
+        out = (i - i0) * width - j0
+        for j in range(j0, j1 + 1):
+            c = row + j
+            window[out + j] = _refinable(sensor, sigma[c], zn, sigma_new, variance) * mu[c]
     nxt_seen = np.empty(5, dtype=np.int64)
     any_gain = False
     for a in range(5):
@@ -189,8 +212,7 @@ def _gains(
             j = nj + off_dj[k]
             if i < 0 or i >= rows or j < 0 or j >= cols:
                 continue
-            c = i * cols + j
-            buf[n] = _refinable(sensor, sigma[c], zn, sigma_new, variance) * mu[c]
+            buf[n] = window[(i - i0) * width + (j - j0)]
             n += 1
         gains[a] = pairwise_sum(buf, 0, n)
         if gains[a] != 0.0:
@@ -226,6 +248,48 @@ def _sigma_ref(kind: int, sigma: np.ndarray, cell: int, z: int, rows: int, cols:
     return acc
 
 
+@njit(cache=True, inline="always")
+def _scan(
+    mode: int,
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    prior: np.ndarray,
+    base: int,
+    cj: int,
+    adi: int,
+    lo: int,
+    hi: int,
+    add: float,
+    travel: float,
+    coef: float,
+    half_beta: float,
+    ref: float,
+    sigma_noise: float,
+    best: float,
+    target: int,
+) -> tuple[float, int, bool]:
+    """Scan cells ``lo..hi`` of one row (row offset ``adi``), objective + ``add``; returns the
+    running (best, target, a NaN was met). ``add`` is λ_explore·G(a) of the segment's step
+    (0 when not exploring: adding 0 changes no comparison).
+    """
+    for j in range(lo, hi + 1):
+        c = base + j
+        if mode == MODE_DECODE:
+            s = prior[c]
+            if sigma_noise > 0 and sigma[c] < sigma_noise:
+                s = prior[c] + (mu[c] - prior[c]) / (1.0 - sigma[c] / sigma_noise)
+        else:
+            s = cell_score(kind, mu[c], sigma[c], coef, half_beta, ref)
+        v = (s - travel * float(adi + abs(j - cj))) + add
+        if v != v:
+            return v, c, True  # argmax returns the first NaN
+        if v > best:
+            best = v
+            target = c
+    return best, target, False
+
+
 @njit(cache=True)
 def _plan(
     mode: int,
@@ -241,6 +305,7 @@ def _plan(
     coef: float,
     half_beta: float,
     sigma_noise: float,
+    pristine: bool,
     lam_explore: float,
     add_gain: bool,
     gains: np.ndarray,
@@ -248,35 +313,59 @@ def _plan(
 ) -> int:
     """The target of §5: first row-major argmax over R_t of ρ − λ_travel·d (+ λ_explore·G),
     with the ``decode`` map of §11 as ρ in ``MODE_DECODE``.
+
+    Each row of the diamond is scanned in three segments by the step toward its cells (left,
+    then up/down or none within |dj| ≤ |di|, then right), so the gain term is one constant per
+    segment. On the ``pristine`` belief (no look yet: σ = σ_noise everywhere) σ_ref of
+    entropic-max and -min is σ_noise without a pass.
     """
     ref = 0.0
     if mode == MODE_PLANNER:
-        ref = _sigma_ref(kind, sigma, cell, z, rows, cols, buf)
+        if pristine and (kind == KIND_ENTROPIC_MAX or kind == KIND_ENTROPIC_MIN):
+            ref = max(0.0, sigma_noise) if kind == KIND_ENTROPIC_MAX else sigma_noise
+        else:
+            ref = _sigma_ref(kind, sigma, cell, z, rows, cols, buf)
+    add = np.zeros(5, dtype=np.float64)
+    if add_gain:
+        for a in range(5):
+            add[a] = lam_explore * gains[a]
     ci = cell // cols
     cj = cell % cols
     best = -np.inf
     target = -1
     r0 = max(ci - z, 0)
     for i in range(r0, min(ci + z, rows - 1) + 1):
-        di = abs(i - ci)
-        rem = z - di
+        di = i - ci
+        adi = abs(di)
+        rem = z - adi
         base = i * cols
-        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
-            c = base + j
-            if mode == MODE_DECODE:
-                s = prior[c]
-                if sigma_noise > 0 and sigma[c] < sigma_noise:
-                    s = prior[c] + (mu[c] - prior[c]) / (1.0 - sigma[c] / sigma_noise)
-            else:
-                s = cell_score(kind, mu[c], sigma[c], coef, half_beta, ref)
-            v = s - travel * float(di + abs(j - cj))
-            if add_gain:
-                v = v + lam_explore * gains[step_toward_offset(i - ci, j - cj)]
-            if v != v:
-                return c  # argmax returns the first NaN
-            if v > best:
-                best = v
-                target = c
+        lo = max(cj - rem, 0)
+        hi = min(cj + rem, cols - 1)
+        vertical = NONE if di == 0 else (0 if di < 0 else 1)
+        # left segment: dj < −|di| steps left; middle |dj| ≤ |di| vertical; right steps right
+        m_lo = max(lo, cj - adi)
+        m_hi = min(hi, cj + adi)
+        if lo < m_lo:
+            best, target, nan = _scan(
+                mode, kind, mu, sigma, prior, base, cj, adi, lo, m_lo - 1, add[2], travel,
+                coef, half_beta, ref, sigma_noise, best, target,
+            )  # fmt: skip
+            if nan:
+                return target
+        if m_lo <= m_hi:
+            best, target, nan = _scan(
+                mode, kind, mu, sigma, prior, base, cj, adi, m_lo, m_hi, add[vertical], travel,
+                coef, half_beta, ref, sigma_noise, best, target,
+            )  # fmt: skip
+            if nan:
+                return target
+        if max(m_hi + 1, lo) <= hi:
+            best, target, nan = _scan(
+                mode, kind, mu, sigma, prior, base, cj, adi, max(m_hi + 1, lo), hi, add[3],
+                travel, coef, half_beta, ref, sigma_noise, best, target,
+            )  # fmt: skip
+            if nan:
+                return target
     if target < 0:  # every objective −inf: argmax of the window is its first cell
         return r0 * cols + max(cj - z, 0)
     return target
@@ -352,6 +441,11 @@ def run_block(
     mu = np.empty(n_cells, dtype=np.float64)
     sigma = np.empty(n_cells, dtype=np.float64)
     buf = np.empty(max(n_cells, off_ptr[-1]), dtype=np.float64)
+    half = np.zeros(z0 + 1, dtype=np.int64)  # footprint half-width per altitude
+    for z in range(z0 + 1):
+        for k in range(off_ptr[z], off_ptr[z + 1]):
+            half[z] = max(half[z], abs(off_di[k]))
+    window = np.empty((2 * half.max() + 3) ** 2, dtype=np.float64)
     gains = np.zeros(5, dtype=np.float64)
     use_gain = explore and lam_explore != 0.0
     for g in range(n_grids):
@@ -367,8 +461,10 @@ def run_block(
         else:
             mu[:] = prior[g]
             sigma[:] = sigma_noise
+            pristine = True
             for z in range(z0, 0, -1):
                 if z <= z_upd:
+                    pristine = False
                     _sense(
                         sensor, mu, sigma, prior[g], refinement[g], truth[g], noise[g], cell, z,
                         rows, cols, off_ptr, off_di, off_dj, weight, sigma_new, variance, scale,
@@ -376,12 +472,12 @@ def run_block(
                 add_gain = False
                 if use_gain:
                     add_gain = _gains(
-                        sensor, mu, sigma, cell, z, rows, cols, off_ptr, off_di, off_dj,
-                        sigma_new, variance, gains, buf,
+                        sensor, mu, sigma, cell, z, rows, cols, off_ptr, off_di, off_dj, half,
+                        sigma_noise, sigma_new, variance, gains, window, buf,
                     )  # fmt: skip
                 target = _plan(
                     mode, kind, mu, sigma, prior[g], cell, z, rows, cols, travel, coef,
-                    half_beta, sigma_noise, lam_explore, add_gain, gains, buf,
+                    half_beta, sigma_noise, pristine, lam_explore, add_gain, gains, buf,
                 )  # fmt: skip
                 a = step_toward(cell, target, rows, cols)
                 if a != NONE:

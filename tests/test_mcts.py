@@ -197,3 +197,23 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
             np.testing.assert_array_equal(forced.visits, result.visits)
             np.testing.assert_array_equal(forced.q, result.q)
         cell = (min(cell[0] + 1, params.rows - 1), cell[1])  # any descent path
+
+
+@pytest.mark.parametrize("variant", ["mean", "oracle", "blackbox"])
+def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
+    # few iterations on a 16 x 13 grid: the memos are open-addressing tables sized to the
+    # search (not dense (z + 1)·rows·cols arrays), and the results are the reference's
+    from touchdown.mcts import search
+
+    params = Params(rows=16, cols=13, z0=9, z_upd=7, k=4.0)
+    assert search._table_size(31 * 10, 10 * 16 * 13) < 10 * 16 * 13  # hashed, not dense
+    terrain = make_terrain(params, 5, 0)
+    settings = MCTSSettings(iterations=30)
+    policy = MCTSPolicy(variant, params, terrain, settings)
+    for cell, z in (((8, 6), 9), ((0, 12), 7), ((15, 0), 3)):
+        belief = _decision_belief(terrain, params, cell, z)
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)

@@ -191,32 +191,74 @@ def _greedy_step(cell: int, target: int, rows: int, cols: int) -> tuple[int, int
     return _move(cell, a, rows, cols), 0 if a == _NONE else 1
 
 
+@njit(cache=True)
+def _table_size(entries: int, dense: int) -> int:
+    """Slots of a memo that will hold at most ``entries`` keys out of ``dense`` possible
+    ones: ``dense`` itself (keys index it directly) when that is no more than twice the
+    entries, else a power of two at least twice the entries (an open-addressing table kept at
+    most half full). So a memo costs the search, not the grid.
+    """
+    if dense <= 2 * entries:
+        return dense
+    size = 8
+    while size < 2 * entries:
+        size *= 2
+    return size
+
+
+@njit(cache=True, inline="always")
+def _slot(slot_key: np.ndarray, dense: bool, key: int) -> int:
+    """The slot of ``key`` in a memo: the key itself when dense, else the slot holding it or
+    the empty one (−1) where it goes (linear probing from a multiplicative hash).
+    """
+    if dense:
+        return key
+    mask = slot_key.shape[0] - 1
+    h = key * -7046029254386353131  # 2^64 / golden ratio, as a signed 64-bit integer
+    i = (h ^ (h >> 29)) & mask
+    while True:
+        k = slot_key[i]
+        if k == key or k < 0:
+            return i
+        i = (i + 1) & mask
+
+
 class _RolloutMemo(NamedTuple):
     """Rollouts that start on the root belief, memoised per (cell, alt) for one search under the
-    key ``alt * rows * cols + cell``.
+    key ``alt * rows * cols + cell``, in a table sized to the search (:func:`_table_size`).
 
     Attributes:
-        land: ``[(z + 1) * rows * cols]`` landing cell per key, −1 while unknown.
-        lateral: ``[(z + 1) * rows * cols]`` lateral moves from the key's state to touchdown.
+        slot_key: ``[size]`` the key held by each slot, −1 while empty.
+        land: ``[size]`` landing cell per slot.
+        lateral: ``[size]`` lateral moves from the slot's state to touchdown.
         key: ``[z + 1]`` keys of the current rollout's states that were still on the root belief.
         start: ``[z + 1]`` the lateral moves counted when the rollout reached each of them.
+        dense: Whether keys index the slots directly.
 
     """
 
+    slot_key: np.ndarray
     land: np.ndarray
     lateral: np.ndarray
     key: np.ndarray
     start: np.ndarray
+    dense: bool
 
 
 @njit(cache=True)
-def _new_memo(z: int, n_cells: int) -> _RolloutMemo:
-    """An empty rollout memo for a search from altitude ``z``."""
+def _new_memo(z: int, n_cells: int, iterations: int) -> _RolloutMemo:
+    """An empty rollout memo for a search from altitude ``z``: each iteration stores at most
+    z + 1 states.
+    """
+    dense = (z + 1) * n_cells
+    size = _table_size(iterations * (z + 1), dense)
     return _RolloutMemo(
-        np.full((z + 1) * n_cells, -1, dtype=np.int64),
-        np.empty((z + 1) * n_cells, dtype=np.int64),
+        np.full(size, -1, dtype=np.int64),
+        np.empty(size, dtype=np.int64),
+        np.empty(size, dtype=np.int64),
         np.empty(z + 1, dtype=np.int64),
         np.empty(z + 1, dtype=np.int64),
+        size == dense,
     )
 
 
@@ -238,9 +280,9 @@ def _recall(
     A memoised rollout lands at once: (landing cell, 0, lateral + its moves, 0); otherwise the
     state is the first pending one.
     """
-    land = memo.land[key]
-    if land >= 0:
-        return land, 0, lateral + memo.lateral[key], 0
+    slot = _slot(memo.slot_key, memo.dense, key)
+    if memo.slot_key[slot] == key:
+        return memo.land[slot], 0, lateral + memo.lateral[slot], 0
     return cell, alt, lateral, _pend(memo, 0, key, lateral)
 
 
@@ -250,8 +292,11 @@ def _memorise(memo: _RolloutMemo, n_pending: int, cell: int, lateral: int) -> No
     pending state.
     """
     for k in range(n_pending):
-        memo.land[memo.key[k]] = cell
-        memo.lateral[memo.key[k]] = lateral - memo.start[k]
+        key = memo.key[k]
+        slot = _slot(memo.slot_key, memo.dense, key)
+        memo.slot_key[slot] = key
+        memo.land[slot] = cell
+        memo.lateral[slot] = lateral - memo.start[k]
 
 
 @njit(cache=True)
@@ -287,7 +332,11 @@ def search_frozen(
     # those helpers measured ~5% slower per decision (benchmarks/mcts_time.py).
     tree = _new_tree(iterations, z, root)
     child, visits, q, total, node_cell, node_alt, _size, path_node, path_action = tree
-    memo_target = np.full((z + 1) * rows * cols, -1, dtype=np.int64)
+    # greedy targets per (cell, alt), one lookup per iteration: sized to the search
+    memo_size = _table_size(iterations + 1, (z + 1) * rows * cols)
+    memo_dense = memo_size == (z + 1) * rows * cols
+    memo_key = np.full(memo_size, -1, dtype=np.int64)
+    memo_target = np.empty(memo_size, dtype=np.int64)
     n_nodes = 1
     for _ in range(iterations):
         node = 0
@@ -314,10 +363,13 @@ def search_frozen(
         alt = node_alt[node]
         if alt > 0:
             key = alt * rows * cols + cell
-            target = memo_target[key]
-            if target < 0:
+            slot = _slot(memo_key, memo_dense, key)
+            if memo_key[slot] == key:
+                target = memo_target[slot]
+            else:
                 target = _frozen_target(score, cell, alt, rows, cols, lam)
-                memo_target[key] = target
+                memo_key[slot] = key
+                memo_target[slot] = target
             # the walk to the target, then ``none`` on it (§5): one lateral move per step
             lateral += abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
             cell = target
@@ -829,7 +881,7 @@ def search_blackbox(
     )
     local = kind < KIND_ENTROPIC_MAX
     root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
-    memo = _new_memo(z, n_cells)
+    memo = _new_memo(z, n_cells, iterations)
     memoise = not world.sampled and not world.gaussian
     for it in range(iterations):
         node = 0
@@ -1173,7 +1225,7 @@ def search_blackbox_local(
         rise[a] = top
     stride = z + 1
     tag = np.zeros(n_cells, dtype=np.int64)
-    memo = _new_memo(z, n_cells)
+    memo = _new_memo(z, n_cells, iterations)
     if sampled:  # footprint bounds of this root belief, per (cell, alt), filled lazily
         ub_done = np.zeros((z + 1) * n_cells, dtype=np.bool_)
         ub_val = np.empty((z + 1) * n_cells, dtype=np.float64)

@@ -9,11 +9,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.errors import TouchdownError
-from touchdown.grid import footprint_offsets, reachable_mask
+from touchdown.grid import footprint_offsets, l1_window, reachable_mask, reachable_window
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
-from touchdown.scores import cvar_coefficient, evar_coefficient, get_score
+from touchdown.scores import BUILTIN_SCORES, cvar_coefficient, evar_coefficient, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
 from touchdown.sensors import measurement_variance
 from touchdown.terrain import Terrain
@@ -245,12 +245,32 @@ class MCTSPolicy:
             if self.variant == "oracle":
                 score = self._truth
             else:
-                fn = get_score(FROZEN_SCORES[self.variant])
-                reachable = reachable_mask(cell, z, (rows, cols))
-                values = fn(belief.mu, belief.sigma, reachable, beta=p.beta, alpha=p.alpha)
-                score = np.ascontiguousarray(values, dtype=np.float64).ravel()
+                score = self._frozen_score(belief, cell, z)
             action, q, n = search.search_frozen(score, score, rows, cols, root, z, *args)
         return SearchResult(int(action), q, n)
+
+    def _frozen_score(self, belief: Belief, cell: tuple[int, int], z: int) -> Array:
+        """``[rows * cols]`` score of the frozen variants, σ_ref on the root's R_t (§6).
+
+        A built-in score is computed on R_t's bounding window only: every state the search
+        reaches, and every cell its rollouts target, lies in R_t, so the rest of the array is
+        never read and is left unwritten.
+        """
+        p = self.params
+        rows, cols = belief.mu.shape
+        fn = get_score(FROZEN_SCORES[self.variant])
+        if fn not in BUILTIN_SCORES:
+            reachable = reachable_mask(cell, z, (rows, cols))
+            values = fn(belief.mu, belief.sigma, reachable, beta=p.beta, alpha=p.alpha)
+            return np.ascontiguousarray(values, dtype=np.float64).ravel()
+        win_rows, win_cols = reachable_window(cell, z, (rows, cols))
+        reachable = l1_window(cell, win_rows, win_cols) <= z
+        mu = belief.mu[win_rows, win_cols]
+        sigma = belief.sigma[win_rows, win_cols]
+        score = np.empty(rows * cols, dtype=np.float64)
+        view = score.reshape(rows, cols)
+        view[win_rows, win_cols] = fn(mu, sigma, reachable, beta=p.beta, alpha=p.alpha)
+        return score
 
     def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
         """Search a fresh tree from (cell, z) and return its root action."""

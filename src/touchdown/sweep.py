@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from touchdown.calibration import BANDS, CoverageTally
 from touchdown.metrics import summarize
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
@@ -19,6 +20,7 @@ from touchdown.terrain import make_terrain
 EPISODE_COLUMNS: tuple[str, ...] = (
     "k",
     "sigma_noise",
+    "sensor",
     "grid",
     "policy",
     "label",
@@ -36,33 +38,42 @@ EPISODE_COLUMNS: tuple[str, ...] = (
 #: told (``benchmarks/sweep_time.py`` turns it off to time the old runner).
 BATCHED_BY_DEFAULT = True
 
+#: Calibration columns of a study that asks for them (SPEC §10, :mod:`touchdown.calibration`).
+CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
+    f"cover_{kind}_{band}" for kind in ("n", "hit") for band in range(BANDS)
+)
+
 
 def episode_rows(
     params: Params,
     specs: Sequence[PolicySpec],
     seed: int,
     grids: Iterable[int],
+    calibration: bool = False,
     batched: bool | None = None,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
     Grid g is drawn as SPEC §2 says, so it is the same for every policy, run, worker count
-    and executor. ``oracle_value`` is the grid's ``oracle-exact`` value, for gaps. Rows come
-    grid by grid, policies in ``specs`` order.
+    and executor, and so is its observation noise (§10). ``oracle_value`` is the grid's
+    ``oracle-exact`` value, for gaps. Rows come grid by grid, policies in ``specs`` order.
 
-    With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the compiled
-    engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and exploratory,
-    ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
-    :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
-    ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
-    decision (looks included: the kernel does not time decisions one by one). Every other
-    policy (custom scores, MCTS) runs through ``run_episode``.
+    With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the
+    compiled engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and
+    exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids,
+    bit-identical to :func:`touchdown.simulate.run_episode` in landing cell, value and
+    lateral moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's
+    kernel time per decision (looks included: the kernel does not time decisions one by
+    one). Every other
+    policy (custom scores, MCTS) runs through ``run_episode``. With ``calibration`` every
+    episode runs through ``run_episode`` and its row also carries the
+    :class:`touchdown.calibration.CoverageTally` of its looks.
     """
     grids = [int(g) for g in grids]
     batched = BATCHED_BY_DEFAULT if batched is None else batched
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
     plans: list[Any] = [None] * len(specs)
-    if batched and grids:
+    if batched and not calibration and grids:
         from touchdown.engine import batch_spec
 
         plans = [batch_spec(spec, params) for spec in specs]
@@ -90,12 +101,16 @@ def episode_rows(
                     )  # fmt: skip
                 continue
             for g, (grid, terrain) in enumerate(zip(block, terrains, strict=True)):
-                record = run_episode(spec, terrain, params)
+                tally = CoverageTally(terrain, params) if calibration else None
+                record = run_episode(spec, terrain, params, observe=tally)
                 ms_mean, ms_median = step_ms(record)
-                rows_of[(lo + g, s)] = _row(
+                row = _row(
                     params, grid, spec, record.landing_value, oracle[g], record.lateral_moves,
                     record.landing_cell[0], record.landing_cell[1], ms_mean, ms_median,
                 )  # fmt: skip
+                if tally is not None:
+                    row.update(tally.columns())
+                rows_of[(lo + g, s)] = row
     return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
 
 
@@ -121,6 +136,7 @@ def _row(
     return {
         "k": float(params.k),
         "sigma_noise": float(params.sigma_noise),
+        "sensor": params.sensor,
         "grid": int(grid),
         "policy": spec.key,
         "label": spec.label,

@@ -50,7 +50,8 @@ for sensor in ("gaussian", "gaussian-outage"):
         known.append(float(np.mean(beliefs[-2].sigma)))  # mean σ at the last decision
         assert record.sensor == sensor
     results[sensor] = (np.mean(values), np.mean(known))
-    print(f"{sensor:<16} mean v {results[sensor][0]:7.3f}   mean σ at z = 1 {results[sensor][1]:.3f}")
+    mean_v, mean_sigma = results[sensor]
+    print(f"{sensor:<16} mean v {mean_v:7.3f}   mean σ at z = 1 {mean_sigma:.3f}")
 
 # outages leave more ambiguity behind
 assert results["gaussian-outage"][1] > results["gaussian"][1]

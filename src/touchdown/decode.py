@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from touchdown.errors import TouchdownError
+from touchdown.grid import reachable_window
 from touchdown.params import Params
 from touchdown.planners import Array, OneStepPlanner
 from touchdown.sensing import Belief
@@ -44,10 +45,22 @@ class DecodePlanner:
         self.prior = terrain.prior
         self.greedy = OneStepPlanner(params, score="mean")
         self.last_target: int | None = None
+        self._decoded = np.array(terrain.prior, dtype=np.float64, copy=True)
 
     def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
-        """Decode the belief, then step toward the greedy mean target."""
-        decoded = Belief(decoded_map(belief, self.prior, self.params.sigma_noise), belief.sigma)
-        action = self.greedy.act(decoded, cell, z)
+        """Decode the belief on R_t's bounding window (all the greedy mean planner reads of
+        it), then step toward the greedy mean target.
+        """
+        if not self.greedy.windowed:  # a re-registered mean score may read the whole map
+            decoded = Belief(decoded_map(belief, self.prior, self.params.sigma_noise), belief.sigma)
+            action = self.greedy.act(decoded, cell, z)
+            self.last_target = self.greedy.last_target
+            return action
+        rows, cols = reachable_window(cell, z, self.prior.shape)
+        window = Belief(belief.mu[rows, cols], belief.sigma[rows, cols])
+        self._decoded[rows, cols] = decoded_map(
+            window, self.prior[rows, cols], self.params.sigma_noise
+        )
+        action = self.greedy.act(Belief(self._decoded, belief.sigma), cell, z)
         self.last_target = self.greedy.last_target
         return action

@@ -217,3 +217,49 @@ def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
         assert compiled.action == action
         assert list(compiled.visits) == visits
         np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+
+
+def test_bounded_rollout_target_is_the_plain_scan():
+    # the row-bounded target search of search_frozen against the plain diamond scan, with
+    # integer scores (many ties), −inf and NaN cells, λ = 0 and λ > 0
+    from touchdown.mcts import search
+
+    rng = np.random.default_rng(8)
+    for trial in range(300):
+        rows, cols = int(rng.integers(1, 25)), int(rng.integers(1, 25))
+        score = rng.integers(-3, 4, rows * cols).astype(float)
+        if trial % 3 == 0:
+            score = rng.normal(0, 2, rows * cols)
+        score[rng.random(rows * cols) < 0.05] = -np.inf
+        if trial % 7 == 0:
+            score[rng.random(rows * cols) < 0.05] = np.nan
+        root = int(rng.integers(0, rows * cols))
+        z = int(rng.integers(1, 30))
+        lam = float(rng.choice([0.0, 0.01, 0.5]))
+        row_max = search._row_bounds(score, root, z, rows, cols)
+        for _ in range(5):
+            # a state reachable from the root: within L1 z − alt of it
+            alt = int(rng.integers(1, z + 1))
+            ri, rj = divmod(root, cols)
+            budget = z - alt
+            di = int(rng.integers(-budget, budget + 1))
+            dj = int(rng.integers(-(budget - abs(di)), budget - abs(di) + 1))
+            cell = min(max(ri + di, 0), rows - 1) * cols + min(max(rj + dj, 0), cols - 1)
+            expected = search._frozen_target(score, cell, alt, rows, cols, lam)
+            got = search._bounded_target(score, row_max, cell, alt, rows, cols, lam)
+            assert got == expected, (trial, rows, cols, root, z, cell, alt, lam)
+
+
+@pytest.mark.parametrize("variant", ["mean", "entropic-max", "oracle"])
+def test_frozen_search_with_row_bounds_matches_reference(variant):
+    params = Params(rows=21, cols=18, z0=14, z_upd=10, k=4.0)
+    terrain = make_terrain(params, 9, 1)
+    settings = MCTSSettings(iterations=60)
+    policy = MCTSPolicy(variant, params, terrain, settings)
+    for cell, z in (((10, 9), 14), ((0, 17), 12), ((20, 3), 9)):
+        belief = _decision_belief(terrain, params, cell, z)
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)

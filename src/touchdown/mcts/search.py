@@ -72,6 +72,66 @@ def _frozen_target(score: np.ndarray, cell: int, alt: int, rows: int, cols: int,
 
 
 @njit(cache=True)
+def _row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> np.ndarray:
+    """``[rows]`` max of ``score`` over each row of R(root, z)'s bounding window (−inf
+    elsewhere): every (cell, alt) of a search from (root, z) targets inside that window.
+    """
+    ri = root // cols
+    rj = root % cols
+    j0 = max(rj - z, 0)
+    j1 = min(rj + z, cols - 1)
+    out = np.full(rows, -np.inf)
+    for i in range(max(ri - z, 0), min(ri + z, rows - 1) + 1):
+        m = -np.inf
+        base = i * cols
+        for j in range(j0, j1 + 1):
+            v = score[base + j]
+            if v > m:
+                m = v
+        out[i] = m
+    return out
+
+
+@njit(cache=True)
+def _bounded_target(
+    score: np.ndarray, row_max: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float
+) -> int:
+    """:func:`_frozen_target` with rows skipped by a bound (λ ≥ 0): no cell of row i beats
+    ``row_max[i] − λ·|i − ci|`` (the same rounded operations, monotone), so a row whose bound
+    is below the best so far is skipped. The row of the highest bound is scanned first to
+    start with a good best; ties then go to the first cell in row-major order, as there.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    i0 = max(ci - alt, 0)
+    i1 = min(ci + alt, rows - 1)
+    seed = ci
+    seed_bound = -np.inf
+    for i in range(i0, i1 + 1):
+        b = row_max[i] - lam * float(abs(i - ci))
+        if b > seed_bound:
+            seed_bound = b
+            seed = i
+    best = -np.inf
+    target = cell
+    for i in (seed, -1):
+        lo, hi = (seed, seed) if i >= 0 else (i0, i1)
+        for r in range(lo, hi + 1):
+            di = abs(r - ci)
+            if row_max[r] - lam * float(di) < best:
+                continue
+            rem = alt - di
+            base = r * cols
+            for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+                v = score[base + j] - lam * float(di + abs(j - cj))
+                c = base + j
+                if v > best or (v == best and best > -np.inf and c < target):
+                    best = v
+                    target = c
+    return target
+
+
+@njit(cache=True)
 def _tree_capacity(iterations: int, z: int) -> int:
     """Rows to preallocate: one node per iteration plus the root, at most the full tree."""
     full = 1
@@ -337,6 +397,8 @@ def search_frozen(
     memo_dense = memo_size == (z + 1) * rows * cols
     memo_key = np.full(memo_size, -1, dtype=np.int64)
     memo_target = np.empty(memo_size, dtype=np.int64)
+    bounded = lam >= 0.0 and z > 8  # row bounds pay off once the diamonds are large
+    row_max = _row_bounds(score, root, z, rows, cols) if bounded else np.empty(0)
     n_nodes = 1
     for _ in range(iterations):
         node = 0
@@ -367,7 +429,10 @@ def search_frozen(
             if memo_key[slot] == key:
                 target = memo_target[slot]
             else:
-                target = _frozen_target(score, cell, alt, rows, cols, lam)
+                if bounded:
+                    target = _bounded_target(score, row_max, cell, alt, rows, cols, lam)
+                else:
+                    target = _frozen_target(score, cell, alt, rows, cols, lam)
                 memo_key[slot] = key
                 memo_target[slot] = target
             # the walk to the target, then ``none`` on it (§5): one lateral move per step

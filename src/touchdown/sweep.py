@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -14,7 +14,7 @@ from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
 from touchdown.policies import PolicySpec
 from touchdown.simulate import run_episode, step_ms
-from touchdown.terrain import make_terrain
+from touchdown.terrain import Terrain, make_terrain
 
 #: Columns of the per-episode table, in order.
 EPISODE_COLUMNS: tuple[str, ...] = (
@@ -31,17 +31,19 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "landing_j",
     "step_ms_mean",
     "step_ms_median",
+    "terrain",
+)
+
+
+#: Calibration columns of a study that asks for them (SPEC §10, :mod:`touchdown.calibration`).
+CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
+    f"cover_{kind}_{band}" for kind in ("n", "hit") for band in range(BANDS)
 )
 
 
 #: Whether :func:`episode_rows` runs the closed-form policies on the batched engine when not
 #: told (``benchmarks/sweep_time.py`` turns it off to time the old runner).
 BATCHED_BY_DEFAULT = True
-
-#: Calibration columns of a study that asks for them (SPEC §10, :mod:`touchdown.calibration`).
-CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
-    f"cover_{kind}_{band}" for kind in ("n", "hit") for band in range(BANDS)
-)
 
 
 def episode_rows(
@@ -51,6 +53,8 @@ def episode_rows(
     grids: Iterable[int],
     calibration: bool = False,
     batched: bool | None = None,
+    terrain: str = "smooth",
+    terrain_options: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
@@ -59,59 +63,91 @@ def episode_rows(
     ``oracle-exact`` value, for gaps. Rows come grid by grid, policies in ``specs`` order.
 
     With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the
-    compiled engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and
-    exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids,
-    bit-identical to :func:`touchdown.simulate.run_episode` in landing cell, value and
-    lateral moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's
-    kernel time per decision (looks included: the kernel does not time decisions one by
-    one). Every other
+    compiled engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy
+    and exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
+    :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
+    ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
+    decision (looks included: the kernel does not time decisions one by one). Every other
     policy (custom scores, MCTS) runs through ``run_episode``. With ``calibration`` every
     episode runs through ``run_episode`` and its row also carries the
     :class:`touchdown.calibration.CoverageTally` of its looks.
+
+    ``terrain`` names the whole-terrain generator (``smooth``, SPEC §2's default, is drawn
+    exactly as before). A generator whose terrains carry their own ``sigma_noise``
+    (``lunar``: the refinement's std) sets σ_noise per grid, so each such grid is its own
+    block, with its own engine plan; the row records the σ_noise used.
     """
     grids = [int(g) for g in grids]
     batched = BATCHED_BY_DEFAULT if batched is None else batched
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
-    plans: list[Any] = [None] * len(specs)
-    if batched and not calibration and grids:
-        from touchdown.engine import batch_spec
-
-        plans = [batch_spec(spec, params) for spec in specs]
+    if terrain != "smooth" or terrain_options:
+        for n, grid in enumerate(grids):
+            land = make_terrain(params, seed, grid, generator=terrain, **(terrain_options or {}))
+            run_params = land.params_for(params)
+            plans = _plans(specs, run_params, batched and not calibration)
+            _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, terrain)
+        return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
+    plans = _plans(specs, params, batched and not calibration and bool(grids))
     chunk = _chunk_size(params)
     for lo in range(0, len(grids), chunk):
         block = grids[lo : lo + chunk]
         terrains = [make_terrain(params, seed, grid) for grid in block]
-        if any(plan is not None for plan in plans):
-            from touchdown.engine import Block, oracle_values, run_batch
-
-            stacked = Block.of(terrains)
-            oracle = [float(v) for v in oracle_values(stacked, params)]
-        else:
-            oracle = [oracle_exact_target(t, params)[1] for t in terrains]
-        for s, spec in enumerate(specs):
-            plan = plans[s]
-            if plan is not None:
-                result = run_batch(plan, stacked)
-                ms = result.seconds * 1e3 / (len(block) * params.z0)
-                for g, grid in enumerate(block):
-                    rows_of[(lo + g, s)] = _row(
-                        params, grid, spec, float(result.landing_value[g]), oracle[g],
-                        int(result.lateral_moves[g]), int(result.landing_cell[g, 0]),
-                        int(result.landing_cell[g, 1]), ms, ms,
-                    )  # fmt: skip
-                continue
-            for g, (grid, terrain) in enumerate(zip(block, terrains, strict=True)):
-                tally = CoverageTally(terrain, params) if calibration else None
-                record = run_episode(spec, terrain, params, observe=tally)
-                ms_mean, ms_median = step_ms(record)
-                row = _row(
-                    params, grid, spec, record.landing_value, oracle[g], record.lateral_moves,
-                    record.landing_cell[0], record.landing_cell[1], ms_mean, ms_median,
-                )  # fmt: skip
-                if tally is not None:
-                    row.update(tally.columns())
-                rows_of[(lo + g, s)] = row
+        _run_block(params, specs, plans, block, terrains, lo, calibration, rows_of, terrain)
     return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
+
+
+def _plans(specs: Sequence[PolicySpec], params: Params, batched: bool) -> list[Any]:
+    """The engine plan of every spec the batched engine runs (``None`` for the others)."""
+    if not batched:
+        return [None] * len(specs)
+    from touchdown.engine import batch_spec
+
+    return [batch_spec(spec, params) for spec in specs]
+
+
+def _run_block(
+    params: Params,
+    specs: Sequence[PolicySpec],
+    plans: list[Any],
+    block: list[int],
+    terrains: list[Terrain],
+    lo: int,
+    calibration: bool,
+    rows_of: dict[tuple[int, int], dict[str, Any]],
+    terrain_name: str,
+) -> None:
+    """Run every spec on one block of grids (first index ``lo``) into ``rows_of``."""
+    if any(plan is not None for plan in plans):
+        from touchdown.engine import Block, oracle_values, run_batch
+
+        stacked = Block.of(terrains)  # stacked once for every policy of the block
+        oracle = [float(v) for v in oracle_values(stacked, params)]
+    else:
+        oracle = [oracle_exact_target(t, params)[1] for t in terrains]
+    for s, spec in enumerate(specs):
+        plan = plans[s]
+        if plan is not None:
+            result = run_batch(plan, stacked)
+            ms = result.seconds * 1e3 / (len(block) * params.z0)
+            for g, grid in enumerate(block):
+                rows_of[(lo + g, s)] = _row(
+                    params, grid, spec, float(result.landing_value[g]), oracle[g],
+                    int(result.lateral_moves[g]), int(result.landing_cell[g, 0]),
+                    int(result.landing_cell[g, 1]), ms, ms, terrain_name,
+                )  # fmt: skip
+            continue
+        for g, (grid, land) in enumerate(zip(block, terrains, strict=True)):
+            tally = CoverageTally(land, params) if calibration else None
+            record = run_episode(spec, land, params, observe=tally)
+            ms_mean, ms_median = step_ms(record)
+            row = _row(
+                params, grid, spec, record.landing_value, oracle[g], record.lateral_moves,
+                record.landing_cell[0], record.landing_cell[1], ms_mean, ms_median,
+                terrain_name,
+            )  # fmt: skip
+            if tally is not None:
+                row.update(tally.columns())
+            rows_of[(lo + g, s)] = row
 
 
 def _chunk_size(params: Params) -> int:
@@ -131,6 +167,7 @@ def _row(
     j: int,
     ms_mean: float,
     ms_median: float,
+    terrain: str = "smooth",
 ) -> dict[str, Any]:
     """One row of :data:`EPISODE_COLUMNS`."""
     return {
@@ -147,6 +184,7 @@ def _row(
         "landing_j": j,
         "step_ms_mean": ms_mean,
         "step_ms_median": ms_median,
+        "terrain": terrain,
     }
 
 

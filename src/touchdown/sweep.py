@@ -64,9 +64,9 @@ def episode_rows(
 
     With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the
     compiled engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy
-    and exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
-    :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
-    ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
+    and exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids,
+    bit-identical to :func:`touchdown.simulate.run_episode` in landing cell, value and lateral
+    moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
     decision (looks included: the kernel does not time decisions one by one). Every other
     policy (custom scores, MCTS) runs through ``run_episode``. With ``calibration`` every
     episode runs through ``run_episode`` and its row also carries the

@@ -273,6 +273,8 @@ def run_experiment(
     episodes_dir = out / "episodes"
     manifest = check_out(experiment, out, resume)
     episodes_dir.mkdir(parents=True, exist_ok=True)
+    for stale in episodes_dir.glob(".*.tmp"):
+        stale.unlink(missing_ok=True)  # a shard half-written by a killed run (never renamed)
     text = json.dumps(manifest, indent=2, default=str)
     atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))
     tasks = pending_tasks(experiment, out)

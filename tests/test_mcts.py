@@ -97,18 +97,15 @@ def test_mcts_oracle_reaches_oracle_exact_on_a_small_grid():
 def test_more_iterations_do_not_widen_the_oracle_gap():
     # Measured, not monotone in general: UCT picks the highest *mean* Q with c = 3 on values
     # of range ~20, so between ~100 and ~700 iterations the mean gap can rise (see the report).
+    # From 10 to the paper's 700 and on to 20,000 it does not.
     params = Params(rows=7, cols=7, z0=6, z_upd=6)
-    few = _oracle_gaps(params, 10, range(20), 100).mean()
-    paper = _oracle_gaps(params, 700, range(20), 100).mean()
-    assert paper <= few
-
-
-@pytest.mark.slow
-def test_many_iterations_do_not_widen_the_oracle_gap():
-    params = Params(rows=7, cols=7, z0=6, z_upd=6)
-    paper = _oracle_gaps(params, 700, range(20), 100).mean()
-    many = _oracle_gaps(params, 20_000, range(20), 100).mean()
-    assert many <= paper + 1e-12
+    few = _oracle_gaps(params, 10, range(20), 100)
+    paper = _oracle_gaps(params, 700, range(20), 100)
+    many = _oracle_gaps(params, 20_000, range(20), 100)
+    assert np.all(many >= -1e-12)
+    assert paper.mean() <= few.mean()
+    assert many.mean() <= paper.mean() + 1e-12
+    assert many.mean() < few.mean()  # the search does converge toward the oracle
 
 
 def test_blackbox_with_zero_refinement_is_oracle_on_the_prior():
@@ -200,3 +197,69 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
             np.testing.assert_array_equal(forced.visits, result.visits)
             np.testing.assert_array_equal(forced.q, result.q)
         cell = (min(cell[0] + 1, params.rows - 1), cell[1])  # any descent path
+
+
+@pytest.mark.parametrize("variant", ["mean", "oracle", "blackbox"])
+def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
+    # few iterations on a 16 x 13 grid: the memos are open-addressing tables sized to the
+    # search (not dense (z + 1)·rows·cols arrays), and the results are the reference's
+    from touchdown.mcts import search
+
+    params = Params(rows=16, cols=13, z0=9, z_upd=7, k=4.0)
+    assert search._table_size(31 * 10, 10 * 16 * 13) < 10 * 16 * 13  # hashed, not dense
+    terrain = make_terrain(params, 5, 0)
+    settings = MCTSSettings(iterations=30)
+    policy = MCTSPolicy(variant, params, terrain, settings)
+    for cell, z in (((8, 6), 9), ((0, 12), 7), ((15, 0), 3)):
+        belief = _decision_belief(terrain, params, cell, z)
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+
+
+def test_bounded_rollout_target_is_the_plain_scan():
+    # the row-bounded target search of search_frozen against the plain diamond scan, with
+    # integer scores (many ties), −inf and NaN cells, λ = 0 and λ > 0
+    from touchdown.mcts import search
+
+    rng = np.random.default_rng(8)
+    for trial in range(300):
+        rows, cols = int(rng.integers(1, 25)), int(rng.integers(1, 25))
+        score = rng.integers(-3, 4, rows * cols).astype(float)
+        if trial % 3 == 0:
+            score = rng.normal(0, 2, rows * cols)
+        score[rng.random(rows * cols) < 0.05] = -np.inf
+        if trial % 7 == 0:
+            score[rng.random(rows * cols) < 0.05] = np.nan
+        root = int(rng.integers(0, rows * cols))
+        z = int(rng.integers(1, 30))
+        lam = float(rng.choice([0.0, 0.01, 0.5]))
+        row_max = search._row_bounds(score, root, z, rows, cols)
+        for _ in range(5):
+            # a state reachable from the root: within L1 z − alt of it
+            alt = int(rng.integers(1, z + 1))
+            ri, rj = divmod(root, cols)
+            budget = z - alt
+            di = int(rng.integers(-budget, budget + 1))
+            dj = int(rng.integers(-(budget - abs(di)), budget - abs(di) + 1))
+            cell = min(max(ri + di, 0), rows - 1) * cols + min(max(rj + dj, 0), cols - 1)
+            expected = search._frozen_target(score, cell, alt, rows, cols, lam)
+            got = search._bounded_target(score, row_max, cell, alt, rows, cols, lam)
+            assert got == expected, (trial, rows, cols, root, z, cell, alt, lam)
+
+
+@pytest.mark.parametrize("variant", ["mean", "entropic-max", "oracle"])
+def test_frozen_search_with_row_bounds_matches_reference(variant):
+    params = Params(rows=21, cols=18, z0=14, z_upd=10, k=4.0)
+    terrain = make_terrain(params, 9, 1)
+    settings = MCTSSettings(iterations=60)
+    policy = MCTSPolicy(variant, params, terrain, settings)
+    for cell, z in (((10, 9), 14), ((0, 17), 12), ((20, 3), 9)):
+        belief = _decision_belief(terrain, params, cell, z)
+        compiled = policy.search(belief, cell, z)
+        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
+        assert compiled.action == action
+        assert list(compiled.visits) == visits
+        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)

@@ -41,13 +41,18 @@ CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
 )
 
 
+#: Whether :func:`episode_rows` runs the closed-form policies on the batched engine when not
+#: told (``benchmarks/sweep_time.py`` turns it off to time the old runner).
+BATCHED_BY_DEFAULT = True
+
+
 def episode_rows(
     params: Params,
     specs: Sequence[PolicySpec],
     seed: int,
     grids: Iterable[int],
     calibration: bool = False,
-    batched: bool = True,
+    batched: bool | None = None,
     terrain: str = "smooth",
     terrain_options: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
@@ -57,11 +62,11 @@ def episode_rows(
     and executor, and so is its observation noise (§10). ``oracle_value`` is the grid's
     ``oracle-exact`` value, for gaps. Rows come grid by grid, policies in ``specs`` order.
 
-    With ``batched`` (the default) every policy the compiled engine runs
-    (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy and exploratory,
-    ``decode``, ``oracle-exact``) runs there on the whole block of grids, bit-identical to
-    :func:`touchdown.simulate.run_episode` in landing cell, value and lateral moves; its
-    ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
+    With ``batched`` (``None``: :data:`BATCHED_BY_DEFAULT`, true) every policy the
+    compiled engine runs (:func:`touchdown.engine.batch_spec`: the built-in scores, greedy
+    and exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids,
+    bit-identical to :func:`touchdown.simulate.run_episode` in landing cell, value and lateral
+    moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
     decision (looks included: the kernel does not time decisions one by one). Every other
     policy (custom scores, MCTS) runs through ``run_episode``. With ``calibration`` every
     episode runs through ``run_episode`` and its row also carries the
@@ -73,6 +78,7 @@ def episode_rows(
     block, with its own engine plan; the row records the σ_noise used.
     """
     grids = [int(g) for g in grids]
+    batched = BATCHED_BY_DEFAULT if batched is None else batched
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
     if terrain != "smooth" or terrain_options:
         for n, grid in enumerate(grids):
@@ -112,15 +118,16 @@ def _run_block(
 ) -> None:
     """Run every spec on one block of grids (first index ``lo``) into ``rows_of``."""
     if any(plan is not None for plan in plans):
-        from touchdown.engine import oracle_values, run_batch
+        from touchdown.engine import Block, oracle_values, run_batch
 
-        oracle = [float(v) for v in oracle_values(terrains, params)]
+        stacked = Block.of(terrains)  # stacked once for every policy of the block
+        oracle = [float(v) for v in oracle_values(stacked, params)]
     else:
         oracle = [oracle_exact_target(t, params)[1] for t in terrains]
     for s, spec in enumerate(specs):
         plan = plans[s]
         if plan is not None:
-            result = run_batch(plan, terrains)
+            result = run_batch(plan, stacked)
             ms = result.seconds * 1e3 / (len(block) * params.z0)
             for g, grid in enumerate(block):
                 rows_of[(lo + g, s)] = _row(

@@ -1,0 +1,89 @@
+"""Paired comparisons on the same grids (SPEC §7, §8): coverage, ties, pairing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+from touchdown.metrics import certainty_equivalent, p1
+from touchdown.paired import (
+    linear_contrast,
+    metric,
+    paired_compare,
+    spread_difference,
+)
+
+BETA = 0.5
+
+
+def test_metrics_match_the_package_metrics() -> None:
+    v = np.random.default_rng(3).normal(10, 4, 500)
+    assert metric(v, "mean", BETA) == pytest.approx(v.mean())
+    assert metric(v, "p1", BETA) == pytest.approx(p1(v))
+    assert metric(v, "ce", BETA) == pytest.approx(certainty_equivalent(v, BETA))
+
+
+def test_paired_intervals_cover_the_true_difference_at_the_nominal_rate() -> None:
+    """a = b + d + e with b ~ N(0, 1), e ~ N(0, s²): a ~ N(d, 1 + s²), so the true differences
+    are d (mean), d + z_0.01·(√(1+s²) − 1) (P1) and d − β s²/2 (CE of normals).
+    """
+    d, s, n, repeats = 0.3, 0.5, 1000, 100
+    truth = {
+        "mean": d,
+        "p1": d + norm.ppf(0.01) * (np.sqrt(1 + s * s) - 1),
+        "ce": d - BETA * s * s / 2,
+    }
+    rng = np.random.default_rng(12)
+    covered = dict.fromkeys(truth, 0)
+    for rep in range(repeats):
+        b = rng.standard_normal(n)
+        a = b + d + s * rng.standard_normal(n)
+        result = paired_compare(a, b, BETA, n_boot=500, seed=rep)
+        for name, true in truth.items():
+            _, lo, hi = result.bounds(name)
+            covered[name] += lo <= true <= hi
+    # 95 % nominal over 100 draws: binomial sd ≈ 2.2, so ≥ 88 is about 3 sd below.
+    for name, count in covered.items():
+        assert 88 <= count <= 100, (name, count)
+
+
+def test_pairing_narrows_the_interval_of_correlated_policies() -> None:
+    rng = np.random.default_rng(0)
+    b = rng.normal(10, 5, 400)
+    a = b + 0.2 + 0.1 * rng.standard_normal(400)
+    result = paired_compare(a, b, BETA)
+    assert result.mean_lo > 0.1 and result.mean_hi < 0.3  # unpaired: ± ≈ 0.7
+    assert result.mean == pytest.approx(np.mean(a - b))
+
+
+def test_ties_count_as_ties() -> None:
+    a = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    b = np.array([1.0, 2.5, 3.0, 3.0, 5.0 + 1e-12])
+    result = paired_compare(a, b, BETA, n_boot=50)
+    assert (result.wins, result.ties, result.losses) == (1, 3, 1)
+    same = paired_compare(a, a, BETA, n_boot=50)
+    assert same.ties == 5 and same.mean_lo == same.mean_hi == 0.0
+
+
+def test_resampling_is_seeded_and_joint() -> None:
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=300), rng.normal(size=300)
+    assert paired_compare(a, b, BETA, seed=4) == paired_compare(a, b, BETA, seed=4)
+    assert paired_compare(a, b, BETA, seed=4) != paired_compare(a, b, BETA, seed=5)
+    # Contrast with weights (1, -1) is the paired difference, the same resamples.
+    contrast = linear_contrast(np.stack([a, b], 1), [1, -1], "ce", BETA, seed=4)
+    direct = paired_compare(a, b, BETA, seed=4)
+    assert (contrast.value, contrast.lo, contrast.hi) == pytest.approx(
+        (direct.ce, direct.ce_lo, direct.ce_hi)
+    )
+
+
+def test_spread_difference_separates_a_flat_family_from_a_steep_one() -> None:
+    rng = np.random.default_rng(2)
+    base = rng.normal(10, 3, (2000, 1))
+    flat = base + np.array([0.0, 0.05, 0.1]) + 0.1 * rng.standard_normal((2000, 3))
+    steep = base + np.array([0.0, 1.0, 2.0]) + 0.1 * rng.standard_normal((2000, 3))
+    s_flat, s_steep, diff = spread_difference(flat, steep, "mean", BETA, n_boot=300)
+    assert s_steep.value == pytest.approx(2.0, abs=0.05)
+    assert s_flat.lo <= 0.1 + 0.02 and diff.hi < 0 < s_flat.value < s_steep.value

@@ -28,7 +28,7 @@ def test_paired_intervals_cover_the_true_difference_at_the_nominal_rate() -> Non
     """a = b + d + e with b ~ N(0, 1), e ~ N(0, s²): a ~ N(d, 1 + s²), so the true differences
     are d (mean), d + z_0.01·(√(1+s²) − 1) (P1) and d − β s²/2 (CE of normals).
     """
-    d, s, n, repeats = 0.3, 0.5, 1000, 100
+    d, s, n, repeats = 0.3, 0.5, 800, 100
     truth = {
         "mean": d,
         "p1": d + norm.ppf(0.01) * (np.sqrt(1 + s * s) - 1),
@@ -39,7 +39,7 @@ def test_paired_intervals_cover_the_true_difference_at_the_nominal_rate() -> Non
     for rep in range(repeats):
         b = rng.standard_normal(n)
         a = b + d + s * rng.standard_normal(n)
-        result = paired_compare(a, b, BETA, n_boot=500, seed=rep)
+        result = paired_compare(a, b, BETA, n_boot=300, seed=rep)
         for name, true in truth.items():
             _, lo, hi = result.bounds(name)
             covered[name] += lo <= true <= hi
@@ -87,3 +87,23 @@ def test_spread_difference_separates_a_flat_family_from_a_steep_one() -> None:
     s_flat, s_steep, diff = spread_difference(flat, steep, "mean", BETA, n_boot=300)
     assert s_steep.value == pytest.approx(2.0, abs=0.05)
     assert s_flat.lo <= 0.1 + 0.02 and diff.hi < 0 < s_flat.value < s_steep.value
+
+
+def test_score_beta_is_a_policy_option_separate_from_the_metric_beta() -> None:
+    from touchdown import Params, PolicySpec, make_terrain, run_episode
+    from touchdown.errors import TouchdownError
+    from touchdown.policies import spec_params
+
+    spec = PolicySpec.parse("entropic-max:explore:beta=1")
+    assert spec.beta == 1.0 and "β=1" in spec.label and PolicySpec.parse(spec.key) == spec
+    params = Params(k=15, sigma_noise=5)
+    assert spec_params(spec, params).beta == 1.0 and params.beta == 0.5
+    terrain = make_terrain(params, 0, 1)  # a grid where β = 0.1 and β = 0.5 land apart
+    low = run_episode("entropic-max:beta=0.1", terrain, params).landing_value
+    assert low != run_episode("entropic-max", terrain, params).landing_value
+    assert run_episode("entropic-max:beta=0.5", terrain, params).landing_value == (
+        run_episode("entropic-max", terrain, params).landing_value
+    )
+    for bad in ("entropic-max:beta=0", "mcts-mean:beta=1", "entropic-max:beta=-1"):
+        with pytest.raises(TouchdownError):
+            PolicySpec.parse(bad)

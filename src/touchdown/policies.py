@@ -8,6 +8,7 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
@@ -30,6 +31,9 @@ class PolicySpec:
         iterations: MCTS iterations per decision; ``None`` means the MCTS default.
         exploration_constant: MCTS UCT constant; ``None`` means the MCTS default.
         score: Rollout score of ``mcts-blackbox``; ``None`` means ``mean``.
+        lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
+        beta: β of the planner's score (the entropic scores of SPEC §4), separate from the
+            metric's β of §7 that the report uses; ``None`` means the problem's ``beta``.
 
     """
 
@@ -40,6 +44,7 @@ class PolicySpec:
     exploration_constant: float | None = None
     score: str | None = None
     lambda_explore: float | None = None
+    beta: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -58,6 +63,12 @@ class PolicySpec:
             raise TouchdownError(f"unknown score {self.score!r} (known: {', '.join(SCORES)})")
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
+        if self.beta is not None and not (math.isfinite(self.beta) and self.beta > 0):
+            raise TouchdownError(f"beta must be > 0, got {self.beta}")
+        if self.beta is not None and self.name not in SCORES:
+            raise TouchdownError(
+                f"beta applies to one-step planners on a score, not {self.name!r}"
+            )
         is_mcts = self.name.startswith("mcts-")
         if not is_mcts and (self.iterations is not None or self.exploration_constant is not None):
             raise TouchdownError(
@@ -108,7 +119,14 @@ class PolicySpec:
         parts = [self.name]
         if self.explore:
             parts.append("explore")
-        for field in ("alpha", "iterations", "exploration_constant", "score", "lambda_explore"):
+        for field in (
+            "alpha",
+            "iterations",
+            "exploration_constant",
+            "score",
+            "lambda_explore",
+            "beta",
+        ):
             value = getattr(self, field)
             if value is not None:
                 parts.append(f"{field.replace('_', '-')}={value}")
@@ -124,6 +142,8 @@ class PolicySpec:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
+        if self.beta is not None:
+            base = f"{base} β={self.beta:g}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
         return f"{base} expl" if self.explore else base
@@ -163,10 +183,16 @@ def policy_names() -> list[str]:
 
 
 def spec_params(spec: PolicySpec, params: Params) -> Params:
-    """The problem parameters as the policy sees them (its own α and λ_explore, if set)."""
+    """The problem parameters as the policy sees them (its own α, λ_explore and score β, if
+    set).
+    """
     changes = {
         name: value
-        for name, value in (("alpha", spec.alpha), ("lambda_explore", spec.lambda_explore))
+        for name, value in (
+            ("alpha", spec.alpha),
+            ("lambda_explore", spec.lambda_explore),
+            ("beta", spec.beta),
+        )
         if value is not None
     }
     return params.with_(**changes) if changes else params

@@ -29,6 +29,7 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "landing_j",
     "step_ms_mean",
     "step_ms_median",
+    "step_ms",
 )
 
 
@@ -61,6 +62,8 @@ def episode_rows(
                     "landing_j": record.landing_cell[1],
                     "step_ms_mean": ms_mean,
                     "step_ms_median": ms_median,
+                    # Every decision's time (ms), for medians over all decisions.
+                    "step_ms": (np.asarray(record.step_seconds) * 1e3).astype(np.float32),
                 }
             )
     return rows

@@ -41,6 +41,11 @@ _address = click.option(
 _grids = click.option(
     "--grids", type=click.IntRange(min=1), help="Grids per regime for every study."
 )
+_grid_scale = click.option(
+    "--grid-scale",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Multiply every study's grids per regime by this factor (after --grids).",
+)
 _out = click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Output folder OUT."
 )
@@ -49,7 +54,7 @@ _out = click.option(
 def _run_options(fn: F) -> F:
     """The options shared by ``run`` and ``reproduce``, the problem options included."""
     fn = problem_options(fn)
-    for option in (_address, _resume, _workers, _executor, _grids, _out):
+    for option in (_address, _resume, _workers, _executor, _grid_scale, _grids, _out):
         fn = option(fn)
     return fn
 
@@ -58,6 +63,7 @@ def _run(
     source: str,
     out: str,
     grids: int | None,
+    grid_scale: float | None,
     executor: str,
     workers: int | None,
     resume: bool,
@@ -75,6 +81,8 @@ def _run(
         experiment = experiment.with_params(changes)
     if grids:
         experiment = experiment.with_grids(grids)
+    if grid_scale:
+        experiment = experiment.scale_grids(grid_scale)
     if address is not None and executor != "dask":
         raise TouchdownError("--address needs --executor dask")
     n_workers = 1 if executor == "serial" else (workers or os.cpu_count() or 1)

@@ -29,7 +29,7 @@ from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
 
-PRESETS = ("quick", "paper")
+PRESETS = ("quick", "paper", "paper-large")
 _STUDY_KEYS = {"name", "seed", "grids", "k", "sigma_noise", "policies", "block", "role"}
 _TOP_KEYS = {"name", "description", "params", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
@@ -87,6 +87,16 @@ class Experiment:
         params = self.params.with_(**rest) if rest else self.params
         studies = tuple(Study(**{**_as_dict(s), **regime}) for s in self.studies)
         return Experiment(self.name, params, studies, self.description)
+
+    def scale_grids(self, factor: float) -> Experiment:
+        """Every study's grids per regime multiplied by ``factor`` (rounded, at least 1)."""
+        if not factor > 0:
+            raise TouchdownError(f"grid scale must be > 0, got {factor:g}")
+        studies = []
+        for s in self.studies:
+            grids = max(1, round(s.grids * factor))
+            studies.append(Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)}))
+        return Experiment(self.name, self.params, tuple(studies), self.description)
 
     def with_grids(self, grids: int) -> Experiment:
         """Every study cut (or grown) to ``grids`` grids per regime."""
@@ -199,7 +209,13 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
 
 
 def load_experiment(source: str | Path) -> Experiment:
-    """An experiment from a preset name (``quick``, ``paper``) or a TOML file path."""
+    """An experiment from a preset name (``quick``, ``paper``, ``paper-large``) or a TOML
+    file path.
+    """
+    if str(source) == "paper-large":
+        from touchdown.experiments.large import paper_large
+
+        return paper_large(load_experiment("paper"))
     if str(source) in PRESETS:
         text = resources.files("touchdown.presets").joinpath(f"{source}.toml").read_text()
         label = f"preset {source}"

@@ -29,7 +29,7 @@ from touchdown.sweep import EPISODE_COLUMNS, episode_rows
 
 EXECUTORS = ("serial", "processes", "dask")
 #: Columns that are measurements of wall time, so they differ between runs.
-TIMING_COLUMNS = ("step_ms_mean", "step_ms_median")
+TIMING_COLUMNS = ("step_ms_mean", "step_ms_median", "step_ms")
 
 
 @dataclass(frozen=True)

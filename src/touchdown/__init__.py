@@ -5,7 +5,7 @@ from typing import Any
 from touchdown.env import SiteSelectionEnv
 from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS
-from touchdown.metrics import Summary, certainty_equivalent, summarize
+from touchdown.metrics import Summary, certainty_equivalent
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy, oracle_exact_target
 from touchdown.policies import PolicySpec, build_policy, policy_names, register_policy
@@ -26,6 +26,8 @@ __version__ = "0.1.0"
 #: Drawing functions of :mod:`touchdown.render`, imported on first use (matplotlib is slow
 #: to import and most runs draw nothing).
 _RENDER_EXPORTS = ("frame_rgb", "replay_beliefs", "save_episode_picture", "summary_figure")
+#: The results API of :mod:`touchdown.results`, imported on first use (it needs pandas).
+_RESULTS_EXPORTS = ("Comparison", "compare", "load_results", "paired", "summarize")
 
 
 def __getattr__(name: str) -> Any:
@@ -33,11 +35,16 @@ def __getattr__(name: str) -> Any:
         from touchdown import render
 
         return getattr(render, name)
+    if name in _RESULTS_EXPORTS:
+        from touchdown import results
+
+        return getattr(results, name)
     raise AttributeError(f"module 'touchdown' has no attribute {name!r}")
 
 
 __all__ = [
     "ACTIONS",
+    "Comparison",
     "Belief",
     "EpisodeRecord",
     "OneStepPlanner",
@@ -52,11 +59,14 @@ __all__ = [
     "TouchdownError",
     "build_policy",
     "certainty_equivalent",
+    "compare",
     "frame_rgb",
     "get_score",
+    "load_results",
     "load_terrain",
     "make_terrain",
     "oracle_exact_target",
+    "paired",
     "policy_names",
     "register_policy",
     "register_prior",

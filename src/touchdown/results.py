@@ -1,0 +1,290 @@
+"""The results API: episode rows as a DataFrame, summaries and paired comparisons (SPEC §7, §8).
+
+``load_results(OUT)`` reads the rows an experiment stored under ``OUT/episodes``; ``compare``
+runs an in-memory study; ``summarize`` turns rows into the §7 table; ``paired`` compares
+every policy with a named baseline on the same grids. Nothing here re-runs a stored episode.
+
+Episode rows — one row per (study, regime, grid, policy); every column of a run:
+
+==================  =======  ==================================================================
+column              unit     meaning
+==================  =======  ==================================================================
+``study``           —        study name of the experiment file (``compare``: ``"compare"``)
+``role``            —        ``eval`` (reported) or ``tuning`` (chooses α, λ_explore, β)
+``seed``            —        base seed S of the grids (SPEC §2)
+``k``               —        schedule sharpness k of the regime (SPEC §3)
+``sigma_noise``     value    σ_noise of the regime: scale of the refinement Δ (SPEC §2)
+``sensor``          —        sensor model (SPEC §3, §10): ``designed`` or ``gaussian``
+``terrain``         —        terrain generator: ``smooth`` (SPEC §2) or a DEM generator
+``grid``            —        grid number g within the seed (SPEC §2); same grid for every policy
+``policy``          —        canonical policy spec, e.g. ``cvar:explore:alpha=0.25`` (SPEC §9)
+``label``           —        short name in the paper's words, e.g. ``CVaR 0.25 expl``
+``landing_value``   value    Y at the landing cell, prior + refinement (SPEC §2, §7)
+``oracle_value``    value    the grid's ``oracle-exact`` landing value (upper bound, SPEC §6)
+``lateral_moves``   moves    non-``none`` actions taken over the episode (SPEC §1)
+``landing_i``       cell     row of the landing cell
+``landing_j``       cell     column of the landing cell
+``step_ms_mean``    ms       mean wall time of the episode's decisions
+``step_ms_median``  ms       median wall time of the episode's decisions
+``step_ms``         ms       every decision's wall time (list of z0 floats; only with
+                             ``decision_times=True``)
+``policy_order``    —        position of the policy in its study's list (for ordering)
+``cover_n_b``       pairs    calibration studies only: (look, cell) pairs sensed at altitude
+                             band b = 0 … 3 with 0 < σ < σ_noise (SPEC §10)
+``cover_hit_b``     pairs    of those, how many have |Y − μ| ≤ 1.6448536·σ (central 90 %)
+==================  =======  ==================================================================
+
+Rows written before a column existed get its default: ``sensor = "designed"``,
+``terrain = "smooth"``. "value" is the unit of the landing value Y (SPEC §2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import overload
+
+import numpy as np
+import pandas as pd
+
+from numpy.typing import ArrayLike
+
+from touchdown.errors import TouchdownError
+from touchdown.metrics import Summary
+from touchdown.metrics import summarize as summarize_values
+from touchdown.paired import N_BOOT, paired_compare
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+from touchdown.sweep import episode_rows, summary_table
+
+#: Columns a row gets when the code that wrote it predates them, with their value.
+DEFAULTS = {"sensor": "designed", "terrain": "smooth"}
+#: The columns that name one episode's world: the same values mean the same grid and noise.
+WORLD = ("seed", "k", "sigma_noise", "sensor", "terrain", "grid")
+#: The per-decision list column, left out unless asked for (it is most of a row's bytes).
+DECISION_TIMES = "step_ms"
+
+
+def with_defaults(rows: pd.DataFrame) -> pd.DataFrame:
+    """``rows`` with every :data:`DEFAULTS` column present."""
+    missing = {c: v for c, v in DEFAULTS.items() if c not in rows}
+    return rows.assign(**missing) if missing else rows
+
+
+def load_results(out: str | Path, decision_times: bool = False) -> pd.DataFrame:
+    """Every episode row stored under ``OUT/episodes`` (the columns of this module's table).
+
+    Args:
+        out: An experiment's output folder (``touchdown run ... --out OUT``).
+        decision_times: Also read the ``step_ms`` list column (every decision's time).
+
+    Raises:
+        TouchdownError: ``OUT`` holds no shards, or a shard cannot be read.
+    """
+    import pyarrow.parquet as pq
+
+    episodes_dir = Path(out) / "episodes"
+    shards = sorted(episodes_dir.glob("*.parquet")) if episodes_dir.is_dir() else []
+    if not shards:
+        raise TouchdownError(f"{out} holds no episode shards (run an experiment into it first)")
+    frames = []
+    for shard in shards:
+        try:
+            names = pq.read_schema(shard).names
+            columns = [c for c in names if decision_times or c != DECISION_TIMES]
+            frames.append(pq.read_table(shard, columns=columns).to_pandas())
+        except Exception as exc:  # pyarrow raises several types for a damaged file
+            raise TouchdownError(f"cannot read shard {shard} ({exc})") from None
+    frame = with_defaults(pd.concat(frames, ignore_index=True))
+    return frame.sort_values(
+        ["study", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
+    ).reset_index(drop=True)
+
+
+@overload
+def summarize(
+    rows: pd.DataFrame,
+    beta: float = ...,
+    by: Sequence[str] = ...,
+    n_boot: int = ...,
+    seed: int = ...,
+) -> pd.DataFrame: ...
+
+
+@overload
+def summarize(  # type: ignore[overload-cannot-match]  (pandas is untyped here)
+    rows: ArrayLike, beta: float = ..., by: Sequence[str] = ..., n_boot: int = ..., seed: int = ...
+) -> Summary: ...
+
+
+def summarize(
+    rows: pd.DataFrame | ArrayLike,
+    beta: float = 0.5,
+    by: Sequence[str] = ("policy",),
+    n_boot: int = 1000,
+    seed: int = 0,
+) -> pd.DataFrame | Summary:
+    """The §7 table of episode ``rows``: per group of ``by``, n, mean, P1, CE (95 % bootstrap
+    intervals), P5, minimum, std and decision time, in first-seen order.
+
+    Given an array of landing values instead of rows, the :class:`~touchdown.Summary` of
+    those values (:func:`touchdown.metrics.summarize`).
+    """
+    if not isinstance(rows, pd.DataFrame):
+        return summarize_values(rows, beta, n_boot=n_boot, seed=seed)
+    missing = [c for c in (*by, "landing_value") if c not in rows]
+    if missing:
+        raise TouchdownError(f"rows lack column {missing[0]!r}")
+    if rows.empty:
+        raise TouchdownError("no rows to summarize")
+    if (n_boot, seed) == (1000, 0):
+        return summary_table(rows, beta, by=by)
+    out = []
+    for keys, group in rows.groupby(list(by), sort=False):
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        row: dict[str, object] = dict(zip(by, keys, strict=True))
+        if "label" in group:
+            row["label"] = group["label"].iloc[0]
+        values = group["landing_value"].to_numpy()
+        row.update(summarize_values(values, beta, n_boot=n_boot, seed=seed).to_dict())
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def paired(
+    rows: pd.DataFrame,
+    baseline: str,
+    beta: float = 0.5,
+    by: Sequence[str] = ("k", "sigma_noise", "sensor", "terrain"),
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Every policy against ``baseline`` on the grids both ran (same world, §2 and §10).
+
+    One row per (group of ``by``, policy ≠ baseline): grids compared, win/tie/loss counts
+    (policy higher / equal / lower than the baseline on a grid) and the differences
+    policy − baseline of mean, P1 and CE (CE at the metric's ``beta``) with paired-bootstrap
+    95 % intervals that resample grids.
+
+    Raises:
+        TouchdownError: ``baseline`` is not among the rows' policies.
+    """
+    rows = with_defaults(rows)
+    key = _policy_key(baseline, set(rows["policy"]))
+    world = [c for c in WORLD if c in rows]
+    group_cols = [c for c in by if c in rows]
+    out = []
+    groups = rows.groupby(group_cols, sort=False) if group_cols else [((), rows)]
+    for keys, group in groups:
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        base = group[group["policy"] == key].drop_duplicates(world)
+        if base.empty:
+            continue
+        for policy, other in group[group["policy"] != key].groupby("policy", sort=False):
+            merged = base.merge(other.drop_duplicates(world), on=world, suffixes=("_b", ""))
+            if merged.empty:
+                continue
+            result = paired_compare(
+                merged["landing_value"].to_numpy(),
+                merged["landing_value_b"].to_numpy(),
+                beta,
+                n_boot=n_boot,
+                seed=seed,
+            )
+            row: dict[str, object] = dict(zip(group_cols, keys, strict=True))
+            row.update(
+                {
+                    "policy": policy,
+                    "label": other["label"].iloc[0],
+                    "baseline": key,
+                    **{("grids" if n == "n" else n): v for n, v in result.to_dict().items()},
+                }
+            )
+            out.append(row)
+    return pd.DataFrame(out)
+
+
+def _policy_key(name: str, present: set[str]) -> str:
+    """The canonical key of a policy named in any spelling ``PolicySpec.parse`` reads."""
+    key = PolicySpec.parse(name).key
+    if key not in present:
+        raise TouchdownError(
+            f"baseline {name!r} is not among the policies ({', '.join(sorted(present))})"
+        )
+    return key
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """An in-memory study: its rows, the §7 table and (with a baseline) paired differences."""
+
+    rows: pd.DataFrame
+    summary: pd.DataFrame
+    paired: pd.DataFrame | None
+
+
+def compare(
+    policies: Iterable[str | PolicySpec],
+    grids: int | Iterable[int] = 200,
+    params: Params | None = None,
+    seed: int = 0,
+    baseline: str | None = None,
+    n_boot: int = N_BOOT,
+) -> Comparison:
+    """Run ``policies`` on the same grids of one regime, in memory (SPEC §2, §8).
+
+    Args:
+        policies: Policy specs (text or :class:`~touchdown.PolicySpec`).
+        grids: How many grids (0 … N − 1), or which grid numbers.
+        params: The problem (regime, sensor, …); SPEC defaults if omitted.
+        seed: Base seed of the grids.
+        baseline: A policy to compare every other one with, paired on grids.
+        n_boot: Bootstrap resamples of the paired intervals.
+    """
+    params = params or Params()
+    specs = [p if isinstance(p, PolicySpec) else PolicySpec.parse(p) for p in policies]
+    if not specs:
+        raise TouchdownError("no policies given")
+    grid_ids = range(grids) if isinstance(grids, int) else list(grids)
+    if not len(grid_ids):
+        raise TouchdownError("no grids given")
+    frame = pd.DataFrame(episode_rows(params, specs, seed, grid_ids))
+    frame.insert(0, "study", "compare")
+    frame.insert(1, "role", "eval")
+    frame.insert(2, "seed", seed)
+    frame["policy_order"] = frame["policy"].map({s.key: n for n, s in enumerate(specs)})
+    frame = with_defaults(frame)
+    sensor = params.to_dict().get("sensor")
+    if sensor is not None:
+        frame["sensor"] = sensor
+    table = summarize(frame, params.beta)
+    comparison = None
+    if baseline is not None:
+        comparison = paired(frame, baseline, params.beta, n_boot=n_boot)
+    return Comparison(frame, table, comparison)
+
+
+def format_paired(table: pd.DataFrame) -> str:
+    """A plain-text table of :func:`paired`: win/tie/loss and the differences with intervals."""
+    head = (
+        f"{'policy':<22} {'W/T/L':>14} {'Δmean [95% CI]':>24} {'ΔP1 [95% CI]':>24}"
+        f" {'ΔCE [95% CI]':>24}"
+    )
+    lines = [head, "-" * len(head)]
+    for row in table.itertuples():
+        wtl = f"{row.wins}/{row.ties}/{row.losses}"
+        cells = [
+            f"{getattr(row, m):+7.3f} [{getattr(row, m + '_lo'):+6.2f},"
+            f"{getattr(row, m + '_hi'):+6.2f}]"
+            for m in ("mean", "p1", "ce")
+        ]
+        lines.append(f"{row.label:<22} {wtl:>14} " + " ".join(f"{c:>24}" for c in cells))
+    return "\n".join(lines)
+
+
+def decision_times(rows: pd.DataFrame) -> np.ndarray:
+    """Every decision time (ms) of ``rows`` loaded with ``decision_times=True``."""
+    if DECISION_TIMES not in rows or rows.empty:
+        return np.empty(0)
+    return np.concatenate([np.asarray(v, dtype=np.float64) for v in rows[DECISION_TIMES]])

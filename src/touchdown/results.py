@@ -113,7 +113,7 @@ def summarize(
 
 
 @overload
-def summarize(  # type: ignore[overload-cannot-match]  (pandas is untyped here)
+def summarize(  # type: ignore[overload-cannot-match]
     rows: ArrayLike, beta: float = ..., by: Sequence[str] = ..., n_boot: int = ..., seed: int = ...
 ) -> Summary: ...
 

@@ -81,6 +81,7 @@ def bootstrap_metric(
 
     Returns:
         ``(point [m], boot [n_boot, m])``.
+
     """
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 1:
@@ -188,7 +189,7 @@ def linear_contrast(
 def spread(
     values: ArrayLike, name: str, beta: float, n_boot: int = N_BOOT, seed: int = 0
 ) -> tuple[float, Array]:
-    """max − min of the metric over the columns (one column per parameter value) and its
+    """Max − min of the metric over the columns (one column per parameter value) and its
     bootstrap sample ``[n_boot]`` (grids resampled jointly).
     """
     point, boot = bootstrap_metric(values, name, beta, n_boot, seed)

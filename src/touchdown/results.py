@@ -47,7 +47,6 @@ from typing import overload
 
 import numpy as np
 import pandas as pd
-
 from numpy.typing import ArrayLike
 
 from touchdown.errors import TouchdownError
@@ -81,6 +80,7 @@ def load_results(out: str | Path, decision_times: bool = False) -> pd.DataFrame:
 
     Raises:
         TouchdownError: ``OUT`` holds no shards, or a shard cannot be read.
+
     """
     import pyarrow.parquet as pq
 
@@ -169,6 +169,7 @@ def paired(
 
     Raises:
         TouchdownError: ``baseline`` is not among the rows' policies.
+
     """
     rows = with_defaults(rows)
     key = _policy_key(baseline, set(rows["policy"]))
@@ -241,6 +242,7 @@ def compare(
         seed: Base seed of the grids.
         baseline: A policy to compare every other one with, paired on grids.
         n_boot: Bootstrap resamples of the paired intervals.
+
     """
     params = params or Params()
     specs = [p if isinstance(p, PolicySpec) else PolicySpec.parse(p) for p in policies]

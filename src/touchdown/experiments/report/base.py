@@ -1,0 +1,260 @@
+"""What every report product shares: the output writer, the stored rows, regimes and order.
+
+A product (SPEC §8) is a function ``product(report, rows)`` of the stored rows only: it adds
+Markdown sections, tables and figures to ``report`` and returns the claims it declares
+(:class:`~touchdown.experiments.report.claims.ClaimResult`), if any.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from touchdown.errors import TouchdownError  # noqa: E402
+from touchdown.files import atomic_write  # noqa: E402
+from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
+from touchdown.plots import is_reference  # noqa: E402
+from touchdown.policies import HEURISTIC_POLICIES, PAPER_POLICIES, PolicySpec  # noqa: E402
+from touchdown.results import WORLD, with_defaults  # noqa: E402
+
+#: The paper's headline regime (k, σ_noise).
+HEADLINE = (15.0, 5.0)
+#: The regimes of the paper's gap table.
+GAP_REGIMES = [(k, s) for k in (0.0, 4.0, 15.0) for s in (0.5, 2.0, 5.0)]
+#: The paper's figure order: 8 heuristics, 5 MCTS, then the exact oracle.
+PAPER_ORDER = PAPER_POLICIES
+#: The paper's eight heuristics.
+PAPER_HEURISTICS = HEURISTIC_POLICIES
+#: The mean-targeting baselines; every other heuristic of the paper is risk-averse.
+MEAN_POLICIES = ("mean", "mean:explore")
+#: The sensor and terrain of the paper's model (products (a)–(f) read these rows).
+PAPER_SENSOR = "designed"
+PAPER_TERRAIN = "smooth"
+#: Paired-bootstrap resamples behind every claim's interval.
+CLAIM_BOOT = 1000
+
+
+@dataclass
+class Report:
+    """Accumulates Markdown sections and writes figures and tables under ``out``."""
+
+    out: Path
+    beta: float
+    sections: list[str] = field(default_factory=list)
+
+    def figure(self, fig: plt.Figure, name: str) -> str:
+        """Save ``fig`` as PNG and PDF; return the Markdown image line."""
+        (self.out / "figures").mkdir(parents=True, exist_ok=True)
+        for ext in ("png", "pdf"):
+            atomic_write(
+                self.out / "figures" / f"{name}.{ext}",
+                functools.partial(fig.savefig, dpi=130, format=ext),
+            )
+        plt.close(fig)
+        return f"![{name}](figures/{name}.png)"
+
+    def table(self, frame: pd.DataFrame, name: str, floatfmt: str = ".3f") -> str:
+        """Save ``frame`` as Markdown, CSV and LaTeX; return the Markdown text."""
+        tables = self.out / "tables"
+        tables.mkdir(parents=True, exist_ok=True)
+        markdown = frame.to_markdown(index=False, floatfmt=floatfmt)
+        atomic_write(tables / f"{name}.md", lambda p: p.write_text(markdown + "\n"))
+        atomic_write(tables / f"{name}.csv", lambda p: frame.to_csv(p, index=False))
+        latex = frame.to_latex(index=False, float_format=lambda v: format(v, floatfmt))
+        atomic_write(tables / f"{name}.tex", lambda p: p.write_text(latex))
+        return markdown + f"\n\n(Also as [CSV](tables/{name}.csv) and [LaTeX](tables/{name}.tex).)"
+
+    def add(self, text: str) -> None:
+        """Append a Markdown block."""
+        self.sections.append(text)
+
+
+def dedupe(frame: pd.DataFrame) -> pd.DataFrame:
+    """One copy of each (world, policy): the first study that ran it."""
+    keys = [c for c in WORLD if c in frame] + ["policy"]
+    return frame.drop_duplicates(keys, keep="first")
+
+
+@dataclass(frozen=True)
+class Rows:
+    """The stored rows a product reads.
+
+    Attributes:
+        out: The experiment folder.
+        manifest: ``OUT/experiment.json``.
+        beta: The metric's β (SPEC §7).
+        all: Every row, every sensor and terrain (deduplicated evaluation rows and tuning
+            rows), for products that choose their own.
+        evals: Evaluation rows of :attr:`sensor` on :attr:`terrain`, one per (world, policy).
+        tuning: Tuning rows of :attr:`sensor` on :attr:`terrain`.
+        sensor: The sensor the paper's products read.
+        terrain: The terrain the paper's products read.
+
+    """
+
+    out: Path
+    manifest: dict[str, Any]
+    beta: float
+    all: pd.DataFrame
+    evals: pd.DataFrame
+    tuning: pd.DataFrame
+    sensor: str = PAPER_SENSOR
+    terrain: str = PAPER_TERRAIN
+
+    @classmethod
+    def from_frame(
+        cls,
+        frame: pd.DataFrame,
+        beta: float,
+        out: Path | None = None,
+        manifest: dict[str, Any] | None = None,
+        sensor: str = PAPER_SENSOR,
+        terrain: str = PAPER_TERRAIN,
+    ) -> Rows:
+        """Split stored rows into the evaluation and tuning rows of one sensor and terrain."""
+        frame = with_defaults(frame)
+        evals_all = dedupe(frame[frame["role"] == "eval"])
+        everything = pd.concat([evals_all, frame[frame["role"] != "eval"]], ignore_index=True)
+        mine = (everything["sensor"] == sensor) & (everything["terrain"] == terrain)
+        return cls(
+            out=out or Path("."),
+            manifest=manifest or {},
+            beta=beta,
+            all=everything,
+            evals=everything[mine & (everything["role"] == "eval")],
+            tuning=everything[mine & (everything["role"] == "tuning")],
+            sensor=sensor,
+            terrain=terrain,
+        )
+
+    def for_sensor(self, sensor: str) -> Rows:
+        """The same rows seen through another sensor's evaluation and tuning rows."""
+        mine = (self.all["sensor"] == sensor) & (self.all["terrain"] == self.terrain)
+        return replace(
+            self,
+            evals=self.all[mine & (self.all["role"] == "eval")],
+            tuning=self.all[mine & (self.all["role"] == "tuning")],
+            sensor=sensor,
+        )
+
+    def regime(self, k: float, sigma: float, tuning: bool = False) -> pd.DataFrame:
+        """Rows of one regime (evaluation rows unless ``tuning``)."""
+        return regime(self.tuning if tuning else self.evals, k, sigma)
+
+    @property
+    def sensors(self) -> list[str]:
+        """Every sensor with rows, in first-seen order."""
+        return list(dict.fromkeys(self.all["sensor"]))
+
+
+def regime(frame: pd.DataFrame, k: float, sigma: float) -> pd.DataFrame:
+    """Rows of regime (k, σ_noise)."""
+    return frame[(frame["k"] == k) & (frame["sigma_noise"] == sigma)]
+
+
+def regimes(frame: pd.DataFrame) -> list[tuple[float, float]]:
+    """Every (k, σ_noise) of ``frame``, sorted."""
+    pairs = frame[["k", "sigma_noise"]].drop_duplicates().itertuples(index=False)
+    return sorted((float(k), float(s)) for k, s in pairs)
+
+
+def aligned(
+    frame: pd.DataFrame, policies: Sequence[str], column: str = "landing_value"
+) -> np.ndarray:
+    """``[n_grids, len(policies)]`` values of ``column`` on the worlds every policy ran
+    (rows aligned by grid, SPEC §2), for paired bootstraps. Empty if a policy is absent.
+    """
+    world = [c for c in WORLD if c in frame]
+    sub = frame[frame["policy"].isin(list(policies))]
+    if sub.empty:
+        return np.empty((0, len(policies)))
+    table = sub.pivot_table(index=world, columns="policy", values=column, aggfunc="first")
+    if any(p not in table.columns for p in policies):
+        return np.empty((0, len(policies)))
+    return table[list(policies)].dropna().to_numpy(dtype=np.float64)
+
+
+def ordered(table: pd.DataFrame) -> pd.DataFrame:
+    """Rows in the paper's figure order; other one-step policies follow the eight heuristics,
+    other MCTS policies the MCTS block.
+    """
+    rank = {key: float(n) for n, key in enumerate(PAPER_ORDER)}
+
+    def position(policy: str) -> float:
+        if policy in rank:
+            return rank[policy]
+        return 10.5 if policy.startswith("mcts") else 7.5
+
+    order = table["policy"].map(position)
+    return table.assign(_o=order).sort_values("_o", kind="stable").drop(columns="_o")
+
+
+def metrics(values: np.ndarray, beta: float) -> tuple[float, float, float]:
+    """(mean, P1, CE) of landing values (SPEC §7)."""
+    return float(np.mean(values)), p1(values), float(certainty_equivalent(values, beta))
+
+
+def per_policy(frame: pd.DataFrame, beta: float) -> dict[str, tuple[float, float, float]]:
+    """(mean, P1, CE) of every policy of ``frame``."""
+    return {
+        policy: metrics(group["landing_value"].to_numpy(), beta)
+        for policy, group in frame.groupby("policy", sort=False)
+    }
+
+
+def is_heuristic(policy: str) -> bool:
+    """A closed-form policy of the lander (not MCTS, not a reference, not a diagnostic)."""
+    return not (is_reference(policy) or policy.startswith("mcts") or policy.startswith("decode"))
+
+
+def label(policy: str) -> str:
+    """The paper's name of a policy key."""
+    return PolicySpec.parse(policy).label
+
+
+def fmt(value: float | None) -> str:
+    """A number for a sentence, ``n/a`` if absent."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "n/a"
+    return f"{value:.3f}"
+
+
+def regime_text(k: float, sigma: float) -> str:
+    """``(k, σ) = (15, 5)``."""
+    return f"(k, σ) = ({k:g}, {sigma:g})"
+
+
+def read_manifest(out: Path) -> dict[str, Any]:
+    """``OUT/experiment.json``; a folder without one is refused in one line."""
+    path = out / "experiment.json"
+    if not path.is_file():
+        raise TouchdownError(
+            f"{out} has no experiment.json (not a folder written by touchdown run)"
+        )
+    return dict(json.loads(path.read_text()))
+
+
+def seeds_text(frame: pd.DataFrame) -> str:
+    """``seed 1`` or ``seeds 0, 1``: the base seeds of ``frame``'s grids."""
+    seeds = sorted({int(s) for s in frame["seed"]})
+    return ("seed " if len(seeds) == 1 else "seeds ") + ", ".join(str(s) for s in seeds)
+
+
+def values_text(values: Sequence[float], name: str) -> str:
+    """``σ_noise = 5`` or ``σ_noise ∈ {2, 5}``."""
+    items = sorted(set(values))
+    if len(items) == 1:
+        return f"{name} = {items[0]:g}"
+    return f"{name} ∈ {{" + ", ".join(f"{v:g}" for v in items) + "}"

@@ -1,0 +1,154 @@
+"""(b) Compute time per decision, beside the paper's own table, and the speed claim (SPEC §8)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from touchdown.experiments.report import paper_tables
+from touchdown.experiments.report.base import (
+    CLAIM_BOOT,
+    HEADLINE,
+    PAPER_HEURISTICS,
+    Report,
+    Rows,
+    aligned,
+    dedupe,
+    label,
+    ordered,
+    regime,
+    regime_text,
+)
+from touchdown.experiments.report.claims import ClaimResult, Evidence, decide, not_tested
+from touchdown.experiments.report.primary import MCTS_PAIRS
+from touchdown.paired import Contrast, bootstrap_metric, interval
+from touchdown.results import load_results
+
+#: "Orders of magnitude faster": at least this ratio of mean decision times.
+SPEED_RATIO = 10.0
+
+
+def decision_medians(rows: Rows, k: float, sigma: float) -> dict[str, float]:
+    """Median over all decisions (not of per-episode medians) of each policy in one regime,
+    from the ``step_ms`` lists of the stored rows; empty if the rows predate them.
+    """
+    try:
+        frame = load_results(rows.out, decision_times=True)
+    except Exception:  # no folder (in-memory rows) or unreadable: no per-decision times
+        return {}
+    if "step_ms" not in frame:
+        return {}
+    frame = frame[(frame["sensor"] == rows.sensor) & (frame["terrain"] == rows.terrain)]
+    frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma).dropna(subset=["step_ms"])
+    return {
+        str(policy): float(np.median(np.concatenate([np.asarray(v) for v in group["step_ms"]])))
+        for policy, group in frame.groupby("policy", sort=False)
+    }
+
+
+def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float], bool]:
+    """Per policy: mean ms per decision and the median over all decisions, in the headline
+    regime (or every evaluation row if it is absent); whether the medians are over all
+    decisions (True) or of per-episode medians (rows without ``step_ms``).
+    """
+    frame = rows.regime(*HEADLINE)
+    where = HEADLINE
+    if frame.empty and not rows.evals.empty:
+        frame = rows.evals
+        where = (float(frame["k"].iloc[0]), float(frame["sigma_noise"].iloc[0]))
+        frame = regime(frame, *where)
+    table = ordered(
+        frame.groupby("policy", sort=False)
+        .agg(
+            label=("label", "first"),
+            mean_ms=("step_ms_mean", "mean"),
+            median_ms=("step_ms_median", "median"),
+            episodes=("grid", "size"),
+        )
+        .reset_index()
+    )
+    medians = decision_medians(rows, *where)
+    over_all = bool(medians) and all(p in medians for p in table["policy"])
+    if over_all:
+        table["median_ms"] = table["policy"].map(medians)
+    return table, where, over_all
+
+
+def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
+    """(b) Decision time per policy, and the paper's numbers beside them."""
+    if rows.evals.empty:
+        report.add("## (b) Compute time per decision\n\nMissing: no evaluation rows.")
+        return []
+    table, where, over_all = compute_table(rows)
+    median_text = (
+        "median over all decisions"
+        if over_all
+        else "median of per-episode medians (these rows predate per-decision times)"
+    )
+    paper = paper_tables.compute_time().merge(table[["policy", "label", "mean_ms", "median_ms"]],
+                                              on="policy", how="inner")  # fmt: skip
+    paper = paper.assign(
+        **{
+            "mean ms − paper": paper["mean_ms"] - paper["paper mean ms"],
+            "mean ratio (here / paper)": paper["mean_ms"] / paper["paper mean ms"],
+            "median ms − paper": paper["median_ms"] - paper["paper median ms"],
+            "median ratio (here / paper)": paper["median_ms"] / paper["paper median ms"],
+        }
+    )
+    paper = paper[["label", "policy", "paper mean ms", "mean_ms", "mean ms − paper",
+                   "mean ratio (here / paper)", "paper median ms", "median_ms",
+                   "median ms − paper", "median ratio (here / paper)"]]  # fmt: skip
+    text = (
+        f"## (b) Compute time per decision {regime_text(*where)}\n\n"
+        f"Mean over all decisions and {median_text}, in ms, measured inside the sweep (its "
+        "worker processes share the machine). The single-threaded tables of "
+        "`benchmarks/step_time.py` and `benchmarks/mcts_time.py` are the clean measurement.\n\n"
+        + report.table(
+            table[["label", "policy", "mean_ms", "median_ms", "episodes"]],
+            "compute_time",
+            floatfmt=".4f",
+        )
+    )
+    if not paper.empty:
+        text += (
+            "\n\nBeside the paper's Table `tab:compute_time` (its machine: single-threaded "
+            "AMD Ryzen 9 9900X3D; a different implementation), with the difference:\n\n"
+            + report.table(paper, "compute_time_vs_paper", floatfmt=".4g")
+        )
+    report.add(text)
+    return []
+
+
+def claim_heuristics_faster(rows: Rows) -> ClaimResult:
+    """Mean decision time of the MCTS baselines ≥ 10× that of the paper's heuristics."""
+    text = (
+        "The heuristics are orders of magnitude faster than MCTS (mean decision time ratio "
+        f"MCTS / heuristics ≥ {SPEED_RATIO:g}, {regime_text(*HEADLINE)})"
+    )
+    frame = rows.regime(*HEADLINE)
+    mcts = [a for a, _ in MCTS_PAIRS]
+    heuristics = [p for p in PAPER_HEURISTICS if not frame.empty and p in set(frame["policy"])]
+    present = set(frame["policy"]) if not frame.empty else set()
+    absent = [p for p in mcts if p not in present]
+    if absent or not heuristics:
+        what = ", ".join(absent) if absent else "the paper's heuristics"
+        return not_tested(text, f"no rows of {what} at {regime_text(*HEADLINE)}")
+    times = aligned(frame, [*heuristics, *mcts], column="step_ms_mean")
+    point, boot = bootstrap_metric(times, "mean", rows.beta, CLAIM_BOOT)
+    h = len(heuristics)
+    ratio = float(point[h:].mean() / point[:h].mean())
+    lo, hi = interval(boot[:, h:].mean(axis=1) / boot[:, :h].mean(axis=1))
+    evidence = Evidence(
+        "MCTS / heuristics mean ms per decision",
+        Contrast(len(times), ratio, lo, hi),
+        sign=1,
+        threshold=SPEED_RATIO,
+    )
+    note = (
+        f"heuristics {point[:h].mean():.4f} ms ({', '.join(label(p) for p in heuristics)}), "
+        f"MCTS {point[h:].mean():.3f} ms"
+    )
+    return decide(text, [evidence], note=note)
+
+
+CLAIMS = (claim_heuristics_faster,)

@@ -1,0 +1,194 @@
+"""(c) The gap to the high-information references, beside the paper's, and its claims (SPEC §8)."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from touchdown.experiments.report import paper_tables
+from touchdown.experiments.report.base import (
+    GAP_REGIMES,
+    HEADLINE,
+    Report,
+    Rows,
+    label,
+    per_policy,
+    regime,
+    regime_text,
+    regimes,
+)
+from touchdown.experiments.report.claims import (
+    ClaimResult,
+    Evidence,
+    across_regimes,
+    decide,
+    not_tested,
+)
+from touchdown.plots import is_reference
+
+#: Reference policy → its column name in the gap table.
+REFERENCES = (("mcts-oracle", "Oracle"), ("mcts-blackbox", "Blackbox"), ("oracle-exact", "Exact"))
+_METRICS = ("mean", "P1", "CE")
+
+
+def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
+    """Regimes with gap rows: wherever an MCTS reference ran; if none did anywhere, wherever
+    ``oracle-exact`` ran.
+    """
+    if evals.empty:
+        return []
+    mcts_refs = evals[evals["policy"].isin(["mcts-oracle", "mcts-blackbox"])]
+    if not mcts_refs.empty:
+        return regimes(mcts_refs)
+    return regimes(evals[evals["policy"] == "oracle-exact"])
+
+
+def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
+    """The non-reference policy with the highest CE in ``frame`` (the paper's "Best")."""
+    stats = per_policy(frame, beta)
+    candidates = {p: m for p, m in stats.items() if not is_reference(p)}
+    if not candidates:
+        return None
+    return max(candidates, key=lambda p: candidates[p][2])
+
+
+def gap_rows(evals: pd.DataFrame, beta: float) -> pd.DataFrame:
+    """(c) per regime: the best non-reference policy by CE and its gaps to the references."""
+    out = []
+    for k, sigma in gap_regimes(evals):
+        frame = regime(evals, k, sigma)
+        best = best_candidate(frame, beta)
+        if best is None:
+            continue
+        stats = per_policy(frame, beta)
+        row: dict[str, object] = {"k": k, "sigma_noise": sigma, "best_by_CE": label(best)}
+        for ref, name in REFERENCES:
+            for n, metric in enumerate(_METRICS):
+                row[f"{name} {metric}"] = (
+                    stats[ref][n] - stats[best][n] if ref in stats else math.nan
+                )
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def gap_product(report: Report, rows: Rows) -> list[ClaimResult]:
+    """(c) The gap table and the paper's gap table beside it."""
+    table = gap_rows(rows.evals, rows.beta)
+    heading = f"## (c) Gap to high-information references (sensor `{rows.sensor}`)"
+    if table.empty:
+        report.add(f"{heading}\n\nMissing: no regime with a reference policy and a candidate.")
+        return []
+    text = (
+        f"{heading}\n\n"
+        "Per regime, the non-reference policy with the highest CE and (reference − best) for "
+        "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
+        "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
+    )
+    versus = paper_versus(table)
+    if not versus.empty:
+        text += (
+            "\n\nBeside the paper's Table `tab:gap_to_upperbounds` (here − paper; the paper's "
+            "best may be another policy):\n\n" + report.table(versus, "gap_vs_paper")
+        )
+    report.add(text)
+    return []
+
+
+def paper_versus(table: pd.DataFrame) -> pd.DataFrame:
+    """The paper's gaps, the ones measured here, and here − paper, per regime both have."""
+    paper = paper_tables.gap()
+    merged = paper.merge(table, on=["k", "sigma_noise"], how="inner", suffixes=(" paper", ""))
+    if merged.empty:
+        return merged
+    out = pd.DataFrame(
+        {
+            "k": merged["k"],
+            "sigma_noise": merged["sigma_noise"],
+            "paper best": merged["paper best"].map(label),
+            "best here": merged["best_by_CE"],
+        }
+    )
+    for ref in ("Oracle", "Blackbox"):
+        for metric in _METRICS:
+            col = f"{ref} {metric}"
+            out[f"{col} paper"] = merged[f"{col} paper"]
+            out[f"{col} here"] = merged[col]
+            out[f"{col} Δ"] = merged[col] - merged[f"{col} paper"]
+    return out
+
+
+def _gap_terms(
+    rows: Rows, k: float, sigma: float, weight: float, ref: str = "mcts-oracle"
+) -> list[tuple[float, float, float, str]] | None:
+    """weight·(ref − best) in one regime, as terms of :func:`across_regimes`."""
+    frame = regime(rows.evals, k, sigma)
+    if frame.empty or ref not in set(frame["policy"]):
+        return None
+    best = best_candidate(frame, rows.beta)
+    if best is None:
+        return None
+    return [(weight, k, sigma, ref), (-weight, k, sigma, best)]
+
+
+def _growth(rows: Rows, pairs: list[tuple[tuple[float, float], tuple[float, float]]],
+            metric: str) -> tuple[list[Evidence], list[str]]:  # fmt: skip
+    """Evidence that gap(high) − gap(low) > 0 for each (low, high) pair, and what is missing."""
+    evidence: list[Evidence] = []
+    missing: list[str] = []
+    for low, high in pairs:
+        lo_terms = _gap_terms(rows, *low, -1.0)
+        hi_terms = _gap_terms(rows, *high, 1.0)
+        if lo_terms is None or hi_terms is None:
+            gone = [r for r, t in ((low, lo_terms), (high, hi_terms)) if t is None]
+            missing.extend(f"MCTS Oracle and a candidate at {regime_text(*r)}" for r in gone)
+            continue
+        item = across_regimes(
+            rows.evals,
+            [*hi_terms, *lo_terms],
+            metric,
+            rows.beta,
+            what=f"gap {regime_text(*high)} − gap {regime_text(*low)} {metric.upper()}",
+        )
+        if item is None:
+            missing.append(f"common grids of {regime_text(*low)} and {regime_text(*high)}")
+        else:
+            evidence.append(item)
+    return evidence, missing
+
+
+def _missing(text: str, missing: list[str]) -> ClaimResult:
+    return not_tested(text, "no rows of " + "; ".join(dict.fromkeys(missing)))
+
+
+def claim_gap_grows_with_k(rows: Rows) -> ClaimResult:
+    """At each σ of the gap table, the CE gap to MCTS Oracle at k = 15 exceeds that at k = 0."""
+    text = "The gap to MCTS Oracle grows with k at fixed σ (CE, k = 0 → 15)"
+    pairs = [((0.0, s), (15.0, s)) for s in (0.5, 2.0, 5.0)]
+    evidence, missing = _growth(rows, pairs, "ce")
+    if missing:
+        return _missing(text, missing)
+    return decide(text, evidence)
+
+
+def claim_gap_grows_with_sigma(rows: Rows) -> ClaimResult:
+    """At each k of the gap table, the CE gap at σ = 5 exceeds that at σ = 0.5."""
+    text = "The gap to MCTS Oracle grows with σ_noise at fixed k (CE, σ = 0.5 → 5)"
+    pairs = [((k, 0.5), (k, 5.0)) for k in (0.0, 4.0, 15.0)]
+    evidence, missing = _growth(rows, pairs, "ce")
+    if missing:
+        return _missing(text, missing)
+    return decide(text, evidence)
+
+
+def claim_largest_gap_headline(rows: Rows) -> ClaimResult:
+    """The P1 gap to MCTS Oracle at (15, 5) exceeds that of every other gap regime."""
+    text = f"The largest gap (P1, to MCTS Oracle) is at {regime_text(*HEADLINE)}"
+    others = [r for r in GAP_REGIMES if r != HEADLINE]
+    evidence, missing = _growth(rows, [(r, HEADLINE) for r in others], "p1")
+    if missing:
+        return _missing(text, missing)
+    return decide(text, evidence)
+
+
+CLAIMS = (claim_gap_grows_with_k, claim_gap_grows_with_sigma, claim_largest_gap_headline)

@@ -242,7 +242,7 @@ def test_report_of_an_experiment_without_the_papers_policies(tmp_path: Path) -> 
     run_experiment(parse_experiment(data, "e"), tmp_path, executor="serial", progress=False)
     text = write_report(tmp_path).read_text()
     assert "## (e) Heat maps over k × σ_noise\n\nMissing" in text
-    assert "not tested (rows missing)" in text
+    assert "not tested: no rows of mean" in text
 
 
 def test_resume_with_another_block_size_is_refused(tmp_path: Path) -> None:

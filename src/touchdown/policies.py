@@ -66,9 +66,7 @@ class PolicySpec:
         if self.beta is not None and not (math.isfinite(self.beta) and self.beta > 0):
             raise TouchdownError(f"beta must be > 0, got {self.beta}")
         if self.beta is not None and self.name not in SCORES:
-            raise TouchdownError(
-                f"beta applies to one-step planners on a score, not {self.name!r}"
-            )
+            raise TouchdownError(f"beta applies to one-step planners on a score, not {self.name!r}")
         is_mcts = self.name.startswith("mcts-")
         if not is_mcts and (self.iterations is not None or self.exploration_constant is not None):
             raise TouchdownError(

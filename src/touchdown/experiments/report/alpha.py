@@ -154,7 +154,12 @@ def alpha_choice(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def claim_alpha_regime_dependent(rows: Rows) -> ClaimResult:
-    """The best-P1 α at one k is beaten (P1) by the other k's best α at that k, in some mode."""
+    """The best-P1 α differs between k = 7 and k = 15, in some mode.
+
+    Where the two regimes pick different α, the evidence is that each regime's pick beats
+    the other's there (P1); where they pick the same α, it is that this α beats the
+    runner-up in both regimes, which the claim expects not to be resolved (sign −1).
+    """
     text = "The best tail-performing CVaR α is regime-dependent (differs between k=7 and k=15)"
     table = alpha_table(rows.tuning, rows.beta)
     ks = (7.0, HEADLINE[0])
@@ -164,26 +169,25 @@ def claim_alpha_regime_dependent(rows: Rows) -> ClaimResult:
     chosen = []
     for mode in ("greedy", "exploratory"):
         sub = table[table["mode"] == mode]
-        best = {k: sub[sub["k"] == k] for k in ks}
-        if any(b.empty for b in best.values()):
+        by_k = {k: sub[sub["k"] == k].sort_values("P1", ascending=False) for k in ks}
+        if any(len(b) < 2 for b in by_k.values()):
             continue
-        pick = {k: best[k].loc[best[k]["P1"].idxmax(), "policy"] for k in ks}
-        chosen.append(f"{mode}: k=7 α={PolicySpec.parse(pick[7.0]).alpha:g}, "
-                      f"k=15 α={PolicySpec.parse(pick[15.0]).alpha:g}")  # fmt: skip
+        pick = {k: str(by_k[k]["policy"].iloc[0]) for k in ks}
+        chosen.append(
+            f"{mode}: k=7 α={PolicySpec.parse(pick[7.0]).alpha:g}, "
+            f"k=15 α={PolicySpec.parse(pick[15.0]).alpha:g}"
+        )
         for here, other in (ks, ks[::-1]):
-            frame = rows.regime(here, float(sub[sub["k"] == here]["sigma_noise"].iloc[0]), True)
-            evidence.append(
-                difference(
-                    frame,
-                    pick[here],
-                    pick[other],
-                    "p1",
-                    rows.beta,
-                    what=f"k={here:g}: {label(pick[here])} − {label(pick[other])} P1",
-                )
-            )
+            sigma = float(by_k[here]["sigma_noise"].iloc[0])
+            frame = rows.regime(here, sigma, True)
+            if pick[here] != pick[other]:
+                rival, sign = pick[other], 1
+            else:
+                rival, sign = str(by_k[here]["policy"].iloc[1]), -1
+            what = f"k={here:g}: {label(pick[here])} − {label(rival)} P1"
+            evidence.append(difference(frame, pick[here], rival, "p1", rows.beta, sign, what))
     if not evidence:
-        return not_tested(text, "no mode with α-sweep rows at both k")
+        return not_tested(text, "no mode with two or more α at both k")
     return decide(
         text,
         evidence,

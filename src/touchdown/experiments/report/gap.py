@@ -141,7 +141,7 @@ def _growth(rows: Rows, pairs: list[tuple[tuple[float, float], tuple[float, floa
         hi_terms = _gap_terms(rows, *high, 1.0)
         if lo_terms is None or hi_terms is None:
             gone = [r for r, t in ((low, lo_terms), (high, hi_terms)) if t is None]
-            missing.extend(f"MCTS Oracle and a candidate at {regime_text(*r)}" for r in gone)
+            missing.extend(regime_text(*r) for r in gone)
             continue
         item = across_regimes(
             rows.evals,
@@ -151,14 +151,15 @@ def _growth(rows: Rows, pairs: list[tuple[tuple[float, float], tuple[float, floa
             what=f"gap {regime_text(*high)} − gap {regime_text(*low)} {metric.upper()}",
         )
         if item is None:
-            missing.append(f"common grids of {regime_text(*low)} and {regime_text(*high)}")
+            missing.extend([regime_text(*low), regime_text(*high)])
         else:
             evidence.append(item)
     return evidence, missing
 
 
 def _missing(text: str, missing: list[str]) -> ClaimResult:
-    return not_tested(text, "no rows of " + "; ".join(dict.fromkeys(missing)))
+    where = ", ".join(m.removeprefix("(k, σ) = ") for m in dict.fromkeys(missing))
+    return not_tested(text, f"no rows of mcts-oracle with a candidate at (k, σ) = {where}")
 
 
 def claim_gap_grows_with_k(rows: Rows) -> ClaimResult:

@@ -186,7 +186,9 @@ def claim_gain_largest_headline(rows: Rows) -> ClaimResult:
             )
     if HEADLINE not in best or len(best) < 2:
         return not_tested(
-            text, f"Mean and a risk-averse heuristic at {regime_text(*HEADLINE)} and elsewhere"
+            text,
+            f"needs Mean and a risk-averse heuristic at {regime_text(*HEADLINE)} and in "
+            "another regime",
         )
     evidence = []
     for other, policy in best.items():

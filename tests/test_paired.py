@@ -107,3 +107,19 @@ def test_score_beta_is_a_policy_option_separate_from_the_metric_beta() -> None:
     for bad in ("entropic-max:beta=0", "mcts-mean:beta=1", "entropic-max:beta=-1"):
         with pytest.raises(TouchdownError):
             PolicySpec.parse(bad)
+
+
+def test_resamples_do_not_depend_on_the_number_of_columns(monkeypatch) -> None:
+    """Spreads of two families are differenced resample by resample: a family's width must
+    not change which grids a resample draws, even when the bootstrap is chunked.
+    """
+    import touchdown.paired as paired
+
+    monkeypatch.setattr(paired, "_CHUNK_ELEMENTS", 1000)  # force many small chunks
+    rng = np.random.default_rng(7)
+    column = rng.normal(size=(300, 1))
+    narrow = paired.bootstrap_metric(column, "mean", BETA, n_boot=50, seed=3)[1][:, 0]
+    wide = paired.bootstrap_metric(np.repeat(column, 9, axis=1), "mean", BETA, 50, 3)[1]
+    # (equal up to summation order: numpy reduces a wider array in another order)
+    assert np.allclose(narrow, wide[:, 0], rtol=1e-12, atol=0)
+    assert np.allclose(wide[:, 0], wide[:, 8], rtol=1e-12, atol=0)

@@ -30,7 +30,7 @@ METRICS = ("mean", "p1", "ce")
 TIE_TOLERANCE = 1e-9
 #: Resamples of the bootstrap by default.
 N_BOOT = 2000
-#: Resamples evaluated at once (bounds the memory of the bootstrap to ~64 MB at 20,000 grids).
+#: Values resampled at once (bounds the memory of a bootstrap to about 64 MB).
 _CHUNK_ELEMENTS = 8_000_000
 
 
@@ -55,14 +55,21 @@ def metric(values: ArrayLike, name: str, beta: float, axis: int = 0) -> Array:
     raise ValueError(f"unknown metric {name!r} (known: {', '.join(METRICS)})")
 
 
-def _resamples(n: int, n_boot: int, seed: int) -> Iterator[NDArray[np.int64]]:
-    """Bootstrap indices of grids, ``[chunk, n]`` at a time, from one seeded stream."""
+def _resamples(n: int, n_boot: int, seed: int, width: int = 1) -> Iterator[NDArray[np.int64]]:
+    """Bootstrap indices of grids from one seeded stream, drawn ``[chunk, n]`` at a time with
+    a chunk that depends on ``n`` only (so every set of columns of the same grids sees the
+    same resamples) and handed out in pieces of at most ~_CHUNK_ELEMENTS values of ``width``
+    columns.
+    """
     rng = np.random.default_rng(seed)
     chunk = max(1, min(n_boot, _CHUNK_ELEMENTS // max(1, n)))
+    piece = max(1, _CHUNK_ELEMENTS // max(1, n * width))
     done = 0
     while done < n_boot:
         size = min(chunk, n_boot - done)
-        yield rng.integers(0, n, size=(size, n))
+        drawn = rng.integers(0, n, size=(size, n))
+        for first in range(0, size, piece):
+            yield drawn[first : first + piece]
         done += size
 
 
@@ -89,7 +96,10 @@ def bootstrap_metric(
     if v.ndim != 2 or v.shape[0] == 0:
         raise ValueError("paired values must be a non-empty [n_grids, m] array")
     point = metric(v, name, beta, axis=0)
-    boots = [metric(v[idx], name, beta, axis=1) for idx in _resamples(v.shape[0], n_boot, seed)]
+    boots = [
+        metric(v[idx], name, beta, axis=1)
+        for idx in _resamples(v.shape[0], n_boot, seed, v.shape[1])
+    ]
     return point, np.concatenate(boots, axis=0)
 
 

@@ -112,13 +112,31 @@ def run(experiment: str, **options: Any) -> None:
 
 @cli.command()
 @click.argument("out", type=click.Path(file_okay=False))
-def report(out: str) -> None:
+@click.option(
+    "--baseline",
+    help="Compare every policy with this one on the same grids (paired), per study and regime.",
+)
+@click.option(
+    "--readme",
+    type=click.Path(dir_okay=False, exists=True),
+    help="Rewrite this README's headline block from the report's tables.",
+)
+def report(out: str, baseline: str | None, readme: str | None) -> None:
     """Write OUT/REPORT.md with figures and tables from the stored rows only."""
     from touchdown.experiments.report import write_report
 
     if not Path(out).is_dir():
         raise TouchdownError(f"{out} is not a folder of results")
-    click.echo(f"wrote {write_report(out)}")
+    if readme:
+        from touchdown.experiments.report.readme import readme_block
+
+        readme_block(readme)  # refuse a README without markers before the report runs
+    click.echo(f"wrote {write_report(out, baseline=baseline)}")
+    if readme:
+        from touchdown.experiments.report.readme import update_readme
+
+        changed = update_readme(readme, out)
+        click.echo(f"{'updated' if changed else 'unchanged'}: headline block of {readme}")
 
 
 @cli.command()

@@ -136,14 +136,28 @@ def parse_policies(text: str) -> list[PolicySpec]:
 @click.option(
     "--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the summary table (CSV) here."
 )
+@click.option(
+    "--baseline",
+    help="Also compare every policy with this one on the same grids (paired differences).",
+)
 @problem_options
 def compare(
-    policies: str, grids: int, seed: int, figure: str | None, csv_path: str | None, **kwargs: Any
+    policies: str,
+    grids: int,
+    seed: int,
+    figure: str | None,
+    csv_path: str | None,
+    baseline: str | None,
+    **kwargs: Any,
 ) -> None:
     """Run N grids of one regime for several policies; print mean, P1, CE per policy."""
     specs = parse_policies(policies)
     changes, _ = pop_problem(kwargs)
     params = Params(**changes)
+    if baseline is not None:
+        key = PolicySpec.parse(baseline).key
+        if key not in {s.key for s in specs}:
+            raise TouchdownError(f"--baseline {baseline!r} is not among --policies")
     if csv_path:
         check_writable(csv_path)
     if figure:
@@ -154,6 +168,12 @@ def compare(
         f"k = {params.k:g}, sigma_noise = {params.sigma_noise:g}, {grids} grids, seed {seed}"
     )
     click.echo(format_summary(table))
+    if baseline is not None:
+        from touchdown.results import format_paired, paired
+
+        frame = pd.DataFrame(rows).assign(seed=seed)
+        click.echo(f"\npaired against {PolicySpec.parse(baseline).label} (policy − baseline):")
+        click.echo(format_paired(paired(frame, baseline, params.beta)))
     if csv_path:
         atomic_write(csv_path, lambda tmp: table.to_csv(tmp, index=False))
     if figure:

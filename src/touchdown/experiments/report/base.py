@@ -112,6 +112,8 @@ class Rows:
     tuning: pd.DataFrame
     sensor: str = PAPER_SENSOR
     terrain: str = PAPER_TERRAIN
+    #: Results computed once per Rows and shared by a product and its claims.
+    cache: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_frame(
@@ -147,6 +149,7 @@ class Rows:
             evals=self.all[mine & (self.all["role"] == "eval")],
             tuning=self.all[mine & (self.all["role"] == "tuning")],
             sensor=sensor,
+            cache={},
         )
 
     def regime(self, k: float, sigma: float, tuning: bool = False) -> pd.DataFrame:

@@ -8,13 +8,17 @@ comparison of every policy against it on the same grids.
 
 from __future__ import annotations
 
+import functools
 import re
 
+import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 
 from touchdown.experiments.report.base import Report, Rows, ordered, regime, regimes
 from touchdown.experiments.report.claims import ClaimResult
-from touchdown.experiments.report.primary import COLUMNS, figure_results
+from touchdown.experiments.report.primary import COLUMNS
+from touchdown.files import atomic_write
 from touchdown.paired import N_BOOT
 from touchdown.results import paired
 from touchdown.sweep import summary_table
@@ -23,6 +27,36 @@ _PAIRED_COLUMNS = [
     "label", "policy", "grids", "wins", "ties", "losses", "mean", "mean_lo", "mean_hi",
     "p1", "p1_lo", "p1_hi", "ce", "ce_lo", "ce_hi",
 ]  # fmt: skip
+
+
+def study_figure(report: Report, table: pd.DataFrame, name: str, title: str) -> str:
+    """A light figure of a summary table: mean, P1 and CE with their 95 % intervals per
+    policy on one axis (PNG only: a large experiment has one per regime).
+    """
+    n = len(table)
+    fig, ax = plt.subplots(figsize=(9, 0.32 * n + 1.4))
+    y = np.arange(n)[::-1]
+    for offset, (col, colour, name_) in zip(
+        (0.22, 0.0, -0.22),
+        (("mean", "tab:blue", "mean"), ("p1", "tab:red", "P1"), ("ce", "tab:green", "CE")),
+        strict=True,
+    ):
+        values = table[col].to_numpy()
+        err = np.vstack([values - table[f"{col}_lo"].to_numpy(), table[f"{col}_hi"] - values])
+        ax.errorbar(values, y + offset, xerr=err, fmt="o", ms=3, color=colour, label=name_)
+    ax.set_yticks(y, list(table["label"]))
+    ax.set_xlabel("landing value (higher is better), 95 % bootstrap intervals")
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(title, fontsize=9)
+    fig.subplots_adjust(
+        left=0.25, right=0.98, top=1 - 0.5 / (0.32 * n + 1.4), bottom=0.6 / (0.32 * n + 1.4)
+    )
+    path = report.out / "figures"
+    path.mkdir(parents=True, exist_ok=True)
+    atomic_write(path / f"{name}.png", functools.partial(fig.savefig, dpi=100, format="png"))
+    plt.close(fig)
+    return f"![{name}](figures/{name}.png)"
 
 
 def _slug(text: str) -> str:
@@ -57,13 +91,13 @@ def study_product(
                 here = regime(sub, k, sigma)
                 name = _slug(f"study_{study}__{sensor}__{terrain}__k{k:g}__s{sigma:g}")
                 table = ordered(summary_table(here, rows.beta))
-                figure_results(report, table, name, here, (k, sigma))
                 grids = int(here.groupby("policy")["grid"].nunique().max())
-                block = (
-                    f"#### k = {k:g}, σ_noise = {sigma:g}, sensor `{sensor}`, terrain "
-                    f"`{terrain}`, {grids} grids\n\n![{name}](figures/{name}.png)\n\n"
-                    + report.table(table[COLUMNS], name)
+                where = (
+                    f"k = {k:g}, σ_noise = {sigma:g}, sensor `{sensor}`, terrain `{terrain}`, "
+                    f"{grids} grids"
                 )
+                image = study_figure(report, table, name, f"{study}: {where}".replace("`", ""))
+                block = f"#### {where}\n\n{image}\n\n" + report.table(table[COLUMNS], name)
                 if baseline_key is not None and baseline_key in set(here["policy"]):
                     versus = paired(here, baseline_key, rows.beta, n_boot=n_boot)
                     if not versus.empty:

@@ -20,7 +20,7 @@ from touchdown.experiments.report.base import (
     values_text,
 )
 from touchdown.experiments.report.claims import ClaimResult, Evidence, decide, not_tested
-from touchdown.paired import spread_difference
+from touchdown.paired import Contrast, spread_difference
 from touchdown.policies import PolicySpec
 
 #: The entropic score families whose β the β sweep varies.
@@ -140,8 +140,14 @@ def beta_table(tuning: pd.DataFrame, beta: float) -> pd.DataFrame:
 def spread_table(rows: Rows) -> pd.DataFrame:
     """Per (k, σ, mode, entropic family): the spread (max − min over its parameter) of CE and
     P1 of the entropic family over β and of CVaR over α, on the same tuning grids, and
-    entropic − CVaR, each with a paired-bootstrap 95 % interval.
+    entropic − CVaR, each with a paired-bootstrap 95 % interval (computed once per rows).
     """
+    if "beta_spread" not in rows.cache:
+        rows.cache["beta_spread"] = _spread_table(rows)
+    return rows.cache["beta_spread"]
+
+
+def _spread_table(rows: Rows) -> pd.DataFrame:
     cvar = _family(rows.tuning, "cvar", "alpha")
     out = []
     for name in ENTROPIC:
@@ -238,8 +244,6 @@ def claim_entropic_less_sensitive(rows: Rows) -> ClaimResult:
     evidence = []
     for row in spreads.to_dict("records"):
         for metric in ("CE", "P1"):
-            from touchdown.paired import Contrast
-
             contrast = Contrast(
                 int(row["grids"]),
                 float(row[f"{metric} β − α"]),

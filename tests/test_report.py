@@ -1,0 +1,167 @@
+"""The report of any experiment, the results API and the README headline (SPEC §8; issue 9,
+issue 11).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import touchdown
+from touchdown.experiments.config import load_experiment, parse_experiment
+from touchdown.experiments.report import paper_tables, write_report
+from touchdown.experiments.report.readme import headline_block, readme_block, update_readme
+from touchdown.experiments.runner import run_experiment
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+from touchdown.results import load_results
+from touchdown.sweep import episode_rows
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = {"rows": 12, "cols": 12, "z0": 10, "z_upd": 7}
+
+
+def _run(tmp_path: Path, study: dict) -> Path:
+    data = {"name": "mine", "params": TINY, "study": [study]}
+    run_experiment(parse_experiment(data, "mine"), tmp_path, executor="serial", progress=False)
+    return tmp_path
+
+
+def test_load_results_round_trips_the_rows_of_a_run(tmp_path: Path) -> None:
+    study = {"name": "s", "seed": 4, "grids": 5, "block": 2, "k": [4], "sigma_noise": [2.0],
+             "policies": ["mean", "cvar:explore:alpha=0.25"]}  # fmt: skip
+    rows = load_results(_run(tmp_path, study), decision_times=True)
+    direct = pd.DataFrame(
+        episode_rows(
+            Params(**TINY, k=4, sigma_noise=2.0),
+            [PolicySpec.parse(p) for p in study["policies"]],
+            4,
+            range(5),
+        )
+    )
+    assert len(rows) == len(direct) == 10
+    key = ["grid", "policy"]
+    got = rows.sort_values(key).reset_index(drop=True)
+    want = direct.sort_values(key).reset_index(drop=True)
+    for column in ("landing_value", "oracle_value", "lateral_moves", "landing_i", "landing_j"):
+        assert (got[column].to_numpy() == want[column].to_numpy()).all(), column
+    assert (got["seed"] == 4).all() and (got["sensor"] == "designed").all()
+    # Every decision's time is stored: z0 of them, and their mean is the row's mean.
+    for times, mean in zip(got["step_ms"], got["step_ms_mean"], strict=True):
+        assert len(times) == TINY["z0"] and np.isclose(np.mean(times), mean, rtol=1e-4)
+    # Without decision_times the list column is left out; every column is documented.
+    slim = load_results(tmp_path)
+    assert "step_ms" not in slim
+    documented = set(re.findall(r"^``(\w+)``", touchdown.results.__doc__ or "", re.M))
+    assert set(rows.columns) <= documented | {"cover_n_b", "cover_hit_b"}
+
+
+def test_report_of_two_regimes_without_the_headline(tmp_path: Path) -> None:
+    study = {"name": "own", "seed": 0, "grids": 6, "block": 3, "k": [4, 15], "sigma_noise": [2.0],
+             "policies": ["mean", "evar", "entropic-max:explore"]}  # fmt: skip
+    out = _run(tmp_path, study)
+    text = write_report(out, baseline="mean").read_text()
+    for k in ("4", "15"):
+        name = f"study_own__designed__smooth__k{k}__s2"
+        assert f"#### k = {k}, σ_noise = 2, sensor `designed`" in text
+        assert (out / "figures" / f"{name}.png").stat().st_size > 10_000
+        table = pd.read_csv(out / "tables" / f"{name}.csv")
+        assert set(table["policy"]) == {"mean", "evar", "entropic-max:explore"}
+        assert {"mean_lo", "p1_hi", "ce_lo"} <= set(table.columns)
+        versus = pd.read_csv(out / "tables" / f"{name}__vs_baseline.csv")
+        assert set(versus["policy"]) == {"evar", "entropic-max:explore"}
+        assert (versus["wins"] + versus["ties"] + versus["losses"] == 6).all()
+    # Claims at (15, 5) say what is missing rather than holding.
+    claims = pd.read_csv(out / "tables" / "claims.csv")
+    assert not (claims["verdict"] == "holds").any()
+    assert claims["verdict"].str.startswith("not tested: ").all()
+
+
+def test_report_refuses_an_unknown_baseline(tmp_path: Path) -> None:
+    study = {"name": "s", "seed": 0, "grids": 2, "block": 2, "k": [4], "sigma_noise": [2.0],
+             "policies": ["mean"]}  # fmt: skip
+    from touchdown.cli import main
+
+    out = _run(tmp_path, study)
+    assert main(["report", str(out), "--baseline", "cvar"]) == 2
+    assert not (out / "REPORT.md").exists()
+
+
+def test_compare_api_pairs_on_grids() -> None:
+    result = touchdown.compare(
+        ["mean", "entropic-max:explore"],
+        grids=12,
+        params=Params(**TINY, k=15, sigma_noise=5.0),
+        baseline="mean",
+        n_boot=200,
+    )
+    assert list(result.summary["policy"]) == ["mean", "entropic-max:explore"]
+    row = result.paired.iloc[0]
+    wide = result.rows.pivot(index="grid", columns="policy", values="landing_value")
+    diff = wide["entropic-max:explore"] - wide["mean"]
+    assert row["grids"] == 12 and row["mean"] == pytest.approx(diff.mean())
+    assert (row["wins"], row["ties"], row["losses"]) == (
+        int((diff > 1e-9).sum()),
+        int((diff.abs() <= 1e-9).sum()),
+        int((diff < -1e-9).sum()),
+    )
+    assert row["mean_lo"] <= row["mean"] <= row["mean_hi"]
+    table = touchdown.summarize(result.rows, beta=0.5)
+    assert table["n"].tolist() == [12, 12]
+    assert isinstance(touchdown.summarize(np.arange(5.0), 0.5), touchdown.Summary)
+
+
+@pytest.mark.slow
+def test_paper_large_tiny_end_to_end(tmp_path: Path) -> None:
+    """``paper-large`` scaled down to 2 heuristic grids and 1 MCTS grid, run and reported."""
+    from touchdown.cli import main
+
+    large = load_experiment("paper-large")
+    by_name = {s.name: s for s in large.studies}
+    assert by_name["heuristics"].grids == 20_000 and by_name["mcts"].grids == 1000
+    assert by_name["beta-sweep"].grids == 20_000 and by_name["alpha-sweep"].grids == 20_000
+    out = tmp_path / "large"
+    argv = ["reproduce", "--preset", "paper-large", "--grid-scale", "0.0001", "--z0", "8",
+            "--z-upd", "6", "--rows", "10", "--cols", "10", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    rows = load_results(out)
+    grids = rows.groupby("study")["grid"].nunique()
+    assert grids["heuristics"] == 2 and grids["mcts"] == 1
+    text = (out / "REPORT.md").read_text()
+    for heading in ("## (a)", "## (b)", "## (c)", "## (d)", "## (e)", "## (f)", "## (g)",
+                    "## Entropic β sweep", "## Every study and regime"):  # fmt: skip
+        assert heading in text
+    claims = pd.read_csv(out / "tables" / "claims.csv")
+    beta_claim = claims[claims["claim"].str.startswith("Entropic tail selection")]
+    assert not beta_claim["verdict"].iloc[0].startswith("not tested")
+    assert (out / "tables" / "beta_spread.csv").is_file()
+
+
+def test_readme_headline_is_generated_from_the_committed_results() -> None:
+    assert readme_block(ROOT / "README.md") == headline_block(ROOT / "docs" / "results")
+
+
+def test_update_readme_rewrites_only_the_block(tmp_path: Path) -> None:
+    readme = tmp_path / "README.md"
+    block = headline_block(ROOT / "docs" / "results")
+    stale = block.replace("| Mean |", "| Mean | 0 |", 1)
+    readme.write_text(f"before\n\n{stale}\n\nafter\n")
+    assert update_readme(readme, ROOT / "docs" / "results")
+    assert readme.read_text() == f"before\n\n{block}\n\nafter\n"
+    assert not update_readme(readme, ROOT / "docs" / "results")
+
+
+def test_the_papers_tables_are_read_from_its_latex() -> None:
+    gap = paper_tables.gap().set_index(["k", "sigma_noise"])
+    assert len(gap) == 9
+    assert gap.loc[(15.0, 5.0), "Oracle P1"] == 9.10
+    assert gap.loc[(0.0, 5.0), "Blackbox P1"] == -0.317
+    assert gap.loc[(4.0, 2.0), "paper best"] == "cvar:explore:alpha=0.25"
+    compute = paper_tables.compute_time().set_index("policy")
+    assert compute.loc["mcts-mean", "paper mean ms"] == 30.69
+    assert compute.loc["entropic-max", "paper median ms"] == 0.48
+    assert len(compute) == 9

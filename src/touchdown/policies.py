@@ -8,11 +8,13 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from touchdown.decode import DecodePlanner
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy
@@ -30,8 +32,10 @@ class PolicySpec:
         alpha: CVaR/EVaR level; ``None`` means the problem's ``alpha``.
         iterations: MCTS iterations per decision; ``None`` means the MCTS default.
         exploration_constant: MCTS UCT constant; ``None`` means the MCTS default.
-        score: Rollout score of ``mcts-blackbox``; ``None`` means ``mean``.
+        score: Rollout score of ``mcts-blackbox`` and ``mcts-belief``; ``None`` means ``mean``.
         lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
+        policy_seed: Seed of the policy's own random stream (``mcts-belief``, and
+            ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
         beta: β of the planner's score (the entropic scores of SPEC §4), separate from the
             metric's β of §7 that the report uses; ``None`` means the problem's ``beta``.
 
@@ -44,13 +48,12 @@ class PolicySpec:
     exploration_constant: float | None = None
     score: str | None = None
     lambda_explore: float | None = None
+    policy_seed: int | None = None
     beta: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
-            raise TouchdownError(
-                f"unknown policy {self.name!r} (known: {', '.join(policy_names())})"
-            )
+            raise TouchdownError(unknown_policy_message(self.name))
         if self.alpha is not None and not 0 < self.alpha < 1:
             raise TouchdownError(f"alpha must be in (0, 1), got {self.alpha}")
         if self.iterations is not None and self.iterations < 1:
@@ -60,27 +63,23 @@ class PolicySpec:
                 f"exploration constant must be >= 0, got {self.exploration_constant}"
             )
         if self.score is not None and self.score not in SCORES:
-            raise TouchdownError(f"unknown score {self.score!r} (known: {', '.join(SCORES)})")
+            raise TouchdownError(
+                f"unknown score {self.score!r}{did_you_mean(self.score, SCORES)} "
+                f"(known: {', '.join(SCORES)})"
+            )
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
         if self.beta is not None and not (math.isfinite(self.beta) and self.beta > 0):
             raise TouchdownError(f"beta must be > 0, got {self.beta}")
-        if self.beta is not None and self.name not in SCORES:
-            raise TouchdownError(f"beta applies to one-step planners on a score, not {self.name!r}")
-        is_mcts = self.name.startswith("mcts-")
-        if not is_mcts and (self.iterations is not None or self.exploration_constant is not None):
-            raise TouchdownError(
-                f"--iterations and --exploration-constant apply to mcts-* policies, "
-                f"not {self.name!r}"
-            )
-        if self.score is not None and self.name != "mcts-blackbox":
-            raise TouchdownError(f"--score applies to mcts-blackbox, not {self.name!r}")
-        if self.lambda_explore is not None and not self.explore:
-            raise TouchdownError(
-                f"lambda_explore applies to exploratory planners ({self.name}:explore)"
-            )
-        if self.explore and self.name not in SCORES:
-            raise TouchdownError(f"--explore applies to one-step planners, not {self.name!r}")
+        if self.policy_seed is not None and self.policy_seed < 0:
+            raise TouchdownError(f"policy seed must be >= 0, got {self.policy_seed}")
+        for setting, (applies, where) in _SETTING_APPLIES.items():
+            value = getattr(self, setting)
+            if value not in (None, False) and not applies(self):
+                raise TouchdownError(
+                    f"{setting.replace('_', '-')} does not apply to policy {self.name!r} "
+                    f"(it applies to {where})"
+                )
 
     @classmethod
     def parse(cls, text: str) -> PolicySpec:
@@ -99,7 +98,7 @@ class PolicySpec:
             try:
                 if key == "score":
                     kwargs[key] = value
-                elif key == "iterations":
+                elif key in ("iterations", "policy_seed"):
                     kwargs[key] = int(value)
                 else:
                     kwargs[key] = float(value)
@@ -123,6 +122,7 @@ class PolicySpec:
             "exploration_constant",
             "score",
             "lambda_explore",
+            "policy_seed",
             "beta",
         ):
             value = getattr(self, field)
@@ -136,7 +136,7 @@ class PolicySpec:
         base = LABELS.get(self.name, self.name)
         if self.name in ("cvar", "evar", "mcts-cvar") and self.alpha is not None:
             base = f"{base} {self.alpha:.2f}"
-        if self.score is not None and self.name == "mcts-blackbox":
+        if self.score is not None and self.name in SAMPLING_POLICIES:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
@@ -144,7 +144,74 @@ class PolicySpec:
             base = f"{base} β={self.beta:g}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
+        if self.policy_seed is not None:
+            base = f"{base} seed={self.policy_seed}"
         return f"{base} expl" if self.explore else base
+
+
+#: Built-in scores that never read α (so ``alpha`` does not apply to a policy using them).
+_ALPHA_FREE_SCORES = frozenset(
+    {"mean", "entropic-cell", "entropic-max", "entropic-mean", "entropic-min"}
+)
+#: Built-in policies that use no score at all (they act on the truth or on a decoded map).
+_SCORELESS = frozenset({"oracle-exact", "mcts-oracle", "decode"})
+
+
+def policy_score(spec: PolicySpec) -> str | None:
+    """The score a policy ranks cells with (§4), ``None`` for a policy that uses none."""
+    if spec.name in _SCORELESS:
+        return None
+    if spec.name in SAMPLING_POLICIES:  # the rollout score is a setting (``score=``)
+        return spec.score or "mean"
+    if spec.name.startswith("mcts-"):
+        return spec.name.removeprefix("mcts-")
+    return spec.name
+
+
+def _is_custom(spec: PolicySpec) -> bool:
+    """A policy registered by a user: touchdown cannot tell which settings it reads."""
+    return spec.name in POLICY_BUILDERS and spec.name not in _BUILTIN_POLICIES
+
+
+def _alpha_applies(spec: PolicySpec) -> bool:
+    score = policy_score(spec)
+    return _is_custom(spec) or (score is not None and score not in _ALPHA_FREE_SCORES)
+
+
+def _mcts(spec: PolicySpec) -> bool:
+    return _is_custom(spec) or spec.name.startswith("mcts-")
+
+
+#: Each optional setting of a spec: when it applies, and the words that say so. A setting
+#: given to a policy it does not apply to is refused with the same one line for every setting.
+_SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
+    "explore": (lambda s: s.name in SCORES, "one-step planners: the score names of SPEC §4"),
+    "alpha": (
+        _alpha_applies,
+        "cvar, evar, mcts-cvar, and mcts-blackbox/mcts-belief with score=cvar or evar",
+    ),
+    "iterations": (_mcts, "mcts-* policies"),
+    "exploration_constant": (_mcts, "mcts-* policies"),
+    "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
+    "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
+    "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
+    "beta": (lambda s: s.name in SCORES, "one-step planners on a score (SPEC §4)"),
+}
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices`` (difflib), or ``""``."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_policy_message(name: str) -> str:
+    """The one line that refuses an unknown policy name: a suggestion, names and aliases."""
+    known = policy_names()
+    return (
+        f"unknown policy {name!r}{did_you_mean(name, [*known, *POLICY_ALIASES])} "
+        f"(known: {', '.join(known)}; aliases: {', '.join(POLICY_ALIASES)})"
+    )
 
 
 LABELS: dict[str, str] = {
@@ -161,18 +228,41 @@ LABELS: dict[str, str] = {
     "mcts-entropic-max": "MCTS Max σ",
     "mcts-oracle": "MCTS Oracle",
     "mcts-blackbox": "MCTS Blackbox",
+    "mcts-belief": "MCTS Belief",
+    "decode": "Decode",
 }
+
+#: Policies that read ``score`` (their rollout score) and ``policy_seed`` (§6, §11).
+SAMPLING_POLICIES: tuple[str, ...] = ("mcts-blackbox", "mcts-belief")
 
 #: Builds the per-episode policy from its spec, the problem and the (true) terrain.
 Builder = Callable[[PolicySpec, Params, Terrain], Policy]
 POLICY_BUILDERS: dict[str, Builder] = {}
 
 
-def register_policy(name: str, builder: Builder, label: str | None = None) -> None:
-    """Register a policy name (one line per new planner)."""
+#: Policies that apply only under some sensor models (§10, §11): name → those sensors.
+POLICY_SENSORS: dict[str, tuple[str, ...]] = {}
+
+
+def register_policy(
+    name: str,
+    builder: Builder,
+    label: str | None = None,
+    sensors: tuple[str, ...] | None = None,
+) -> None:
+    """Register a policy name (one line per new planner); ``sensors`` names the only sensor
+    models it applies under (``None``: every sensor).
+    """
     POLICY_BUILDERS[name] = builder
     if label is not None:
         LABELS[name] = label
+    if sensors is not None:
+        POLICY_SENSORS[name] = tuple(sensors)
+
+
+def applies_under(spec: PolicySpec, sensor: str) -> bool:
+    """Whether the policy of ``spec`` runs under the sensor model ``sensor``."""
+    return sensor in POLICY_SENSORS.get(spec.name, (sensor,))
 
 
 def policy_names() -> list[str]:
@@ -210,6 +300,9 @@ def _one_step(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 
 
 register_policy("oracle-exact", lambda spec, params, terrain: OracleExact(params, terrain))
+register_policy(
+    "decode", lambda spec, params, terrain: DecodePlanner(params, terrain), sensors=("designed",)
+)
 
 #: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (
@@ -224,11 +317,20 @@ HEURISTIC_POLICIES: tuple[str, ...] = (
 )
 
 # The UCT baselines of SPEC §6 (touchdown.mcts imports the model, never this module's users).
-from touchdown.mcts import VARIANTS as _MCTS_VARIANTS  # noqa: E402
-from touchdown.mcts import build_mcts_policy as _build_mcts_policy  # noqa: E402
+# Their names are registered here; the compiled search (and numba) is imported when the
+# first one is built.
+from touchdown.mcts.settings import VARIANTS as _MCTS_VARIANTS  # noqa: E402
+
+
+def _build_mcts(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``mcts-<variant>`` (imports the compiled search on first use)."""
+    from touchdown.mcts.policies import build_mcts_policy
+
+    return build_mcts_policy(spec, params, terrain)
+
 
 for _variant in _MCTS_VARIANTS:
-    register_policy(f"mcts-{_variant}", _build_mcts_policy)
+    register_policy(f"mcts-{_variant}", _build_mcts)
 
 #: The five MCTS policies of the paper's figures (SPEC §6, §8).
 MCTS_POLICIES: tuple[str, ...] = (
@@ -240,3 +342,32 @@ MCTS_POLICIES: tuple[str, ...] = (
 )
 #: The paper's 13 policies in its figure order, then the exact oracle (SPEC §8).
 PAPER_POLICIES: tuple[str, ...] = (*HEURISTIC_POLICIES, *MCTS_POLICIES, "oracle-exact")
+
+#: Names that stand for a list of policies wherever a list of policies is read
+#: (``compare --policies``, experiment ``policies``).
+POLICY_ALIASES: dict[str, tuple[str, ...]] = {
+    "heuristics": HEURISTIC_POLICIES,
+    "mcts": MCTS_POLICIES,
+    "paper": PAPER_POLICIES,
+}
+
+#: Every policy registered by touchdown itself (a later registration is a user's).
+_BUILTIN_POLICIES = frozenset(POLICY_BUILDERS) | {"decode", "mcts-belief"}
+
+
+def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
+    """Policy specs from text items, each alias of :data:`POLICY_ALIASES` expanded in place."""
+    specs: list[PolicySpec] = []
+    for item in (str(part).strip() for part in items):
+        if not item:
+            continue
+        if item in POLICY_ALIASES:
+            specs.extend(PolicySpec.parse(p) for p in POLICY_ALIASES[item])
+        else:
+            specs.append(PolicySpec.parse(item))
+    return specs
+
+
+#: The builders registered by this module, before any user registration: a name whose
+#: builder is still this one is the built-in policy (the batched engine runs those).
+BUILTIN_BUILDERS: dict[str, Builder] = dict(POLICY_BUILDERS)

@@ -9,12 +9,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.errors import TouchdownError
-from touchdown.grid import footprint_disk, reachable_mask
+from touchdown.grid import footprint_offsets, reachable_mask
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
 from touchdown.scores import cvar_coefficient, evar_coefficient, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
+from touchdown.sensors import measurement_variance
 from touchdown.terrain import Terrain
 
 Array = NDArray[np.float64]
@@ -29,6 +30,9 @@ SCORE_KINDS: dict[str, int] = {
     "entropic-mean": search.KIND_ENTROPIC_MEAN,
     "entropic-min": search.KIND_ENTROPIC_MIN,
 }
+
+#: Sensors whose looks the sampling searches simulate in compiled form (§10, §11).
+COMPILED_SENSORS: tuple[str, ...] = ("designed", "gaussian")
 
 #: The frozen-belief variants and the §4 score each searches on.
 FROZEN_SCORES: dict[str, str] = {"mean": "mean", "cvar": "cvar", "entropic-max": "entropic-max"}
@@ -48,27 +52,6 @@ class SearchResult:
     action: int
     q: Array
     visits: NDArray[np.int64]
-
-
-def footprint_offsets(
-    z_max: int, theta: float, cap: int
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """Footprint offsets (di, dj) of F(·, z) for z = 0, …, z_max, row-major per altitude (§3).
-
-    Returns ``(ptr, di, dj)``: altitude z's offsets are ``di[ptr[z]:ptr[z + 1]]``. Read off
-    :func:`touchdown.grid.footprint_disk`, so the rule is the one of the native sensing;
-    offsets are at most ``cap`` (beyond the grid from every cell).
-    """
-    ptr = [0]
-    all_di: list[NDArray[np.int64]] = []
-    all_dj: list[NDArray[np.int64]] = []
-    for z in range(z_max + 1):
-        half, disk, _ = footprint_disk(z, theta, cap)
-        ii, jj = np.nonzero(disk)
-        all_di.append((ii - half).astype(np.int64))
-        all_dj.append((jj - half).astype(np.int64))
-        ptr.append(ptr[-1] + len(ii))
-    return np.asarray(ptr, dtype=np.int64), np.concatenate(all_di), np.concatenate(all_dj)
 
 
 def footprint_spans(
@@ -98,6 +81,31 @@ def footprint_spans(
     return as_int(ptr), as_int(all_di), as_int(all_lo), as_int(all_hi)
 
 
+#: Kernels already loaded (or compiled) in this process, by variant family.
+_LOADED: set[str] = set()
+
+
+def load_kernels(variant: str) -> None:
+    """Load (or compile) the compiled search ``variant`` uses, once per process (SPEC §7).
+
+    numba loads a kernel from its on-disk cache at its first call; doing that here, on a
+    3 × 3 problem with the argument types of a real decision, keeps the load out of the
+    first decision's wall time. ``blackbox`` loads both of its kernels.
+    """
+    family = "blackbox" if variant == "blackbox" else "frozen"
+    if family in _LOADED:
+        return
+    _LOADED.add(family)
+    params = Params(rows=3, cols=3, z0=2, z_upd=2)
+    terrain = Terrain(prior=np.zeros((3, 3)), refinement=np.ones((3, 3)))
+    belief = Belief.initial(terrain, params)
+    scores = ("mean", "entropic-max") if family == "blackbox" else ("mean",)
+    for score in scores:
+        settings = MCTSSettings(iterations=3, rollout_score=score)
+        policy = MCTSPolicy(variant, params, terrain, settings, load=False)
+        policy.search(belief, params.start_cell, params.z0)
+
+
 class MCTSPolicy:
     """A UCT baseline of §6: a fresh tree per decision, searched to touchdown.
 
@@ -106,7 +114,12 @@ class MCTSPolicy:
     (σ_ref of entropic-max fixed on the root's reachable set) as rollout target and landing
     value; ``oracle`` uses Y for both; ``blackbox`` senses its simulated belief with the true
     refinement (§3) after every simulated step, rolls out greedily on ``settings.rollout_score``
-    of that belief and values a landing by Y. ``last_result`` holds the last root statistics.
+    of that belief and values a landing by Y; ``belief`` (§11) does the same on a world drawn
+    per iteration from the decision's belief and never reads Y. Under the ``gaussian`` sensor
+    the simulated looks of ``blackbox`` and ``belief`` are noisy measurements with fresh
+    simulated noise. ``last_result`` holds the last root statistics. Building the policy
+    loads its compiled kernels (:func:`load_kernels`) unless ``load`` is false, so a
+    decision's wall time is the search alone.
     """
 
     def __init__(
@@ -115,6 +128,7 @@ class MCTSPolicy:
         params: Params,
         terrain: Terrain | None = None,
         settings: MCTSSettings | None = None,
+        load: bool = True,
     ):
         if variant not in VARIANTS:
             raise TouchdownError(f"unknown MCTS variant {variant!r} (known: {', '.join(VARIANTS)})")
@@ -123,23 +137,41 @@ class MCTSPolicy:
         self.settings = MCTSSettings() if settings is None else settings
         self.last_target: int | None = None
         self.last_result: SearchResult | None = None
-        if variant in ("oracle", "blackbox"):
+        self._rng = np.random.default_rng(self.settings.seed)
+        #: The key of the last search's draws (§11), 0 when it drew nothing.
+        self.last_key = 0
+        if variant in ("oracle", "blackbox", "belief"):
             if terrain is None:
-                raise TouchdownError(f"mcts-{variant} needs the true terrain")
+                raise TouchdownError(f"mcts-{variant} needs the terrain")
             self._prior = np.ascontiguousarray(terrain.prior, dtype=np.float64).ravel()
-            self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64).ravel()
-            self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
-        if variant == "blackbox":
+            if variant == "belief":  # the public prior only: Y and Δ are never read
+                self._refinement = np.zeros_like(self._prior)
+                self._truth = np.zeros_like(self._prior)
+            else:
+                self._refinement = np.ascontiguousarray(terrain.refinement, dtype=np.float64)
+                self._refinement = self._refinement.ravel()
+                self._truth = np.ascontiguousarray(terrain.truth, dtype=np.float64).ravel()
+        if variant in ("blackbox", "belief"):
             self._setup_blackbox()
+        if load:
+            load_kernels(variant)
 
     def _setup_blackbox(self) -> None:
         name = self.settings.rollout_score
         if name not in SCORE_KINDS:
             raise TouchdownError(
-                f"mcts-blackbox cannot roll out on score {name!r}: compiled scores are "
+                f"mcts-{self.variant} cannot roll out on score {name!r}: compiled scores are "
                 f"{', '.join(SCORE_KINDS)}"
             )
         p = self.params
+        if p.sensor not in COMPILED_SENSORS:
+            raise TouchdownError(
+                f"mcts-{self.variant} simulates the sensors {', '.join(COMPILED_SENSORS)} in "
+                f"compiled form, not {p.sensor!r}"
+            )
+        self._sampled = self.variant == "belief"
+        self._gaussian = p.sensor == "gaussian"
+        self._variance = measurement_variance(p) if self._gaussian else np.full(p.z0 + 1, np.inf)
         self._kind = SCORE_KINDS[name]
         if name == "cvar":
             self._coef = cvar_coefficient(p.alpha)
@@ -163,6 +195,8 @@ class MCTSPolicy:
         footprint sensed at a simulated altitude alt < z ends at σ = σ_new(alt) exactly (σ0 is
         nowhere below σ_new(alt) and σ_new does not rise as alt falls; the mean ignores σ).
         """
+        if self._gaussian:
+            return False  # the lazy belief assumes the designed looks
         if self._kind not in (search.KIND_MEAN, search.KIND_LINEAR, search.KIND_ENTROPIC_CELL):
             return False
         if self._fb_idx.shape[0] != (self.params.z0 + 1) * rows * cols:
@@ -179,7 +213,7 @@ class MCTSPolicy:
         root = cell[0] * cols + cell[1]
         s = self.settings
         args = (s.iterations, s.exploration_constant, p.c_move, p.travel_weight)
-        if self.variant == "blackbox":
+        if self.variant in ("blackbox", "belief"):
             if z > p.z0:
                 raise ValueError(f"altitude {z} above z0 = {p.z0}")
             mu = np.ascontiguousarray(belief.mu, dtype=np.float64).ravel()
@@ -187,19 +221,25 @@ class MCTSPolicy:
             pristine = bool(np.array_equal(mu, self._prior)) and bool(
                 np.all(sigma <= p.sigma_noise)
             )
-            skip = (self._weight == 0.0) & pristine
+            if self._gaussian:
+                skip = np.isinf(self._variance)
+            else:
+                skip = (self._weight == 0.0) & pristine
             common = (mu, sigma, self._prior, self._refinement, self._truth, rows, cols, root, z)
             score_args = (self._kind, self._coef, 0.5 * p.beta)
             footprints = (self._off_ptr, self._off_di, self._off_dj)
+            key = int(self._rng.integers(0, 2**62)) if self._sampled or self._gaussian else 0
+            world = search._World(self._sampled, self._gaussian, key, self._variance)
+            self.last_key = key
             if self._lazy_belief(sigma, z, rows, cols):
                 action, q, n = search.search_blackbox_local(
                     *common, *args, *score_args, *footprints, *self._spans,
-                    self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val,
+                    self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val, world,
                 )  # fmt: skip
             else:
                 action, q, n = search.search_blackbox(
                     *common, *args, *score_args, *footprints,
-                    self._weight, self._sigma_new, skip,
+                    self._weight, self._sigma_new, skip, world,
                 )  # fmt: skip
         else:
             if self.variant == "oracle":
@@ -231,6 +271,8 @@ class _SpecLike(Protocol):
     def exploration_constant(self) -> float | None: ...
     @property
     def score(self) -> str | None: ...
+    @property
+    def policy_seed(self) -> int | None: ...
 
 
 def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
@@ -244,6 +286,7 @@ def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
             else spec.exploration_constant
         ),
         rollout_score=defaults.rollout_score if spec.score is None else spec.score,
+        seed=defaults.seed if spec.policy_seed is None else spec.policy_seed,
     )
 
 

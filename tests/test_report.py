@@ -33,7 +33,7 @@ def _run(tmp_path: Path, study: dict) -> Path:
 
 def test_load_results_round_trips_the_rows_of_a_run(tmp_path: Path) -> None:
     study = {"name": "s", "seed": 4, "grids": 5, "block": 2, "k": [4], "sigma_noise": [2.0],
-             "policies": ["mean", "cvar:explore:alpha=0.25"]}  # fmt: skip
+             "policies": ["mean", "cvar:explore:alpha=0.25", "mcts-mean:iterations=20"]}  # fmt: skip
     rows = load_results(_run(tmp_path, study), decision_times=True)
     direct = pd.DataFrame(
         episode_rows(
@@ -43,16 +43,20 @@ def test_load_results_round_trips_the_rows_of_a_run(tmp_path: Path) -> None:
             range(5),
         )
     )
-    assert len(rows) == len(direct) == 10
+    assert len(rows) == len(direct) == 15
     key = ["grid", "policy"]
     got = rows.sort_values(key).reset_index(drop=True)
     want = direct.sort_values(key).reset_index(drop=True)
     for column in ("landing_value", "oracle_value", "lateral_moves", "landing_i", "landing_j"):
         assert (got[column].to_numpy() == want[column].to_numpy()).all(), column
     assert (got["seed"] == 4).all() and (got["sensor"] == "designed").all()
-    # Every decision's time is stored: z0 of them, and their mean is the row's mean.
-    for times, mean in zip(got["step_ms"], got["step_ms_mean"], strict=True):
-        assert len(times) == TINY["z0"] and np.isclose(np.mean(times), mean, rtol=1e-4)
+    # Episodes run decision by decision store every decision's time (z0 of them, their mean
+    # the row's mean); the batched engine times blocks, so its rows have none.
+    for policy, times, mean in zip(got["policy"], got["step_ms"], got["step_ms_mean"], strict=True):
+        if policy.startswith("mcts"):
+            assert len(times) == TINY["z0"] and np.isclose(np.mean(times), mean, rtol=1e-4)
+        else:
+            assert times is None
     # Without decision_times the list column is left out; every column is documented.
     slim = load_results(tmp_path)
     assert "step_ms" not in slim

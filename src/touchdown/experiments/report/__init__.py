@@ -77,8 +77,8 @@ def load_rows(out: str | Path) -> Rows:
     ``smooth`` for the paper's products; every row in ``rows.all``).
     """
     out = Path(out)
-    manifest = read_manifest(out)
     frame = load_results(out)
+    manifest = read_manifest(out)
     return Rows.from_frame(frame, float(manifest["params"]["beta"]), out, manifest)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from touchdown.errors import TouchdownError
 from touchdown.experiments.report import paper_tables
 from touchdown.experiments.report.base import (
     CLAIM_BOOT,
@@ -28,35 +29,38 @@ from touchdown.results import load_results
 SPEED_RATIO = 10.0
 
 
-def decision_medians(rows: Rows, k: float, sigma: float) -> dict[str, float]:
-    """Median over all decisions (not of per-episode medians) of each policy in one regime,
-    from the ``step_ms`` lists of the stored rows; empty if the rows predate them.
+def decision_medians(rows: Rows, k: float, sigma: float) -> dict[str, float] | None:
+    """Median over all decisions (not of per-episode medians) of each policy in one regime
+    whose decisions were timed one by one (the ``step_ms`` lists); None if the rows predate
+    those lists.
     """
     try:
         frame = load_results(rows.out, decision_times=True)
-    except Exception:  # no folder (in-memory rows) or unreadable: no per-decision times
-        return {}
+    except TouchdownError:  # in-memory rows: no shards to read the lists from
+        return None
     if "step_ms" not in frame:
-        return {}
+        return None
     frame = frame[(frame["sensor"] == rows.sensor) & (frame["terrain"] == rows.terrain)]
-    frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma).dropna(subset=["step_ms"])
+    frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma)
+    frame = frame[frame["step_ms"].map(lambda v: v is not None and len(v) > 0)]
     return {
         str(policy): float(np.median(np.concatenate([np.asarray(v) for v in group["step_ms"]])))
         for policy, group in frame.groupby("policy", sort=False)
     }
 
 
-def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float], bool]:
-    """Per policy: mean ms per decision and the median over all decisions, in the headline
-    regime (or every evaluation row if it is absent); whether the medians are over all
-    decisions (True) or of per-episode medians (rows without ``step_ms``).
+def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float]]:
+    """Per policy: mean ms per decision and a median, in the headline regime (or the first
+    evaluation regime if it is absent). ``median of`` says what the median is taken over:
+    every decision (episodes timed decision by decision), the batched engine's block time
+    per decision (it does not time decisions one by one), or per-episode medians (rows
+    written before per-decision times were stored).
     """
     frame = rows.regime(*HEADLINE)
     where = HEADLINE
     if frame.empty and not rows.evals.empty:
-        frame = rows.evals
-        where = (float(frame["k"].iloc[0]), float(frame["sigma_noise"].iloc[0]))
-        frame = regime(frame, *where)
+        where = (float(rows.evals["k"].iloc[0]), float(rows.evals["sigma_noise"].iloc[0]))
+        frame = rows.regime(*where)
     table = ordered(
         frame.groupby("policy", sort=False)
         .agg(
@@ -68,10 +72,13 @@ def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float], bool]:
         .reset_index()
     )
     medians = decision_medians(rows, *where)
-    over_all = bool(medians) and all(p in medians for p in table["policy"])
-    if over_all:
-        table["median_ms"] = table["policy"].map(medians)
-    return table, where, over_all
+    if medians is None:
+        table["median of"] = "per-episode medians"
+    else:
+        timed = table["policy"].isin(list(medians))
+        table.loc[timed, "median_ms"] = table.loc[timed, "policy"].map(medians)
+        table["median of"] = np.where(timed, "all decisions", "batched block time per decision")
+    return table, where
 
 
 def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
@@ -79,12 +86,7 @@ def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
     if rows.evals.empty:
         report.add("## (b) Compute time per decision\n\nMissing: no evaluation rows.")
         return []
-    table, where, over_all = compute_table(rows)
-    median_text = (
-        "median over all decisions"
-        if over_all
-        else "median of per-episode medians (these rows predate per-decision times)"
-    )
+    table, where = compute_table(rows)
     paper = paper_tables.compute_time().merge(table[["policy", "label", "mean_ms", "median_ms"]],
                                               on="policy", how="inner")  # fmt: skip
     paper = paper.assign(
@@ -100,11 +102,12 @@ def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
                    "median ms − paper", "median ratio (here / paper)"]]  # fmt: skip
     text = (
         f"## (b) Compute time per decision {regime_text(*where)}\n\n"
-        f"Mean over all decisions and {median_text}, in ms, measured inside the sweep (its "
-        "worker processes share the machine). The single-threaded tables of "
-        "`benchmarks/step_time.py` and `benchmarks/mcts_time.py` are the clean measurement.\n\n"
+        "Mean over all decisions and a median (the `median of` column says over what), in "
+        "ms, measured inside the sweep (its worker processes share the machine). The "
+        "single-threaded tables of `benchmarks/step_time.py` and `benchmarks/mcts_time.py` "
+        "are the clean measurement.\n\n"
         + report.table(
-            table[["label", "policy", "mean_ms", "median_ms", "episodes"]],
+            table[["label", "policy", "mean_ms", "median_ms", "median of", "episodes"]],
             "compute_time",
             floatfmt=".4f",
         )

@@ -33,7 +33,8 @@ def _run(tmp_path: Path, study: dict) -> Path:
 
 def test_load_results_round_trips_the_rows_of_a_run(tmp_path: Path) -> None:
     study = {"name": "s", "seed": 4, "grids": 5, "block": 2, "k": [4], "sigma_noise": [2.0],
-             "policies": ["mean", "cvar:explore:alpha=0.25", "mcts-mean:iterations=20"]}  # fmt: skip
+             "policies": ["mean", "cvar:explore:alpha=0.25",
+                          "mcts-mean:iterations=20"]}  # fmt: skip
     rows = load_results(_run(tmp_path, study), decision_times=True)
     direct = pd.DataFrame(
         episode_rows(
@@ -169,3 +170,39 @@ def test_the_papers_tables_are_read_from_its_latex() -> None:
     assert compute.loc["mcts-mean", "paper mean ms"] == 30.69
     assert compute.loc["entropic-max", "paper median ms"] == 0.48
     assert len(compute) == 9
+
+
+def test_sensing_product_under_both_sensors(tmp_path: Path) -> None:
+    data = {
+        "name": "sensing",
+        "params": TINY,
+        "study": [
+            {"name": "sensing", "seed": 0, "grids": 6, "block": 3, "k": [15], "sigma_noise": [5.0],
+             "sensors": ["designed", "gaussian"], "calibration": True,
+             "policies": ["mean", "entropic-max:explore", "mcts-belief:iterations=20",
+                          "mcts-blackbox:iterations=20", "oracle-exact"]},
+            {"name": "leak", "seed": 0, "grids": 6, "block": 3, "k": [15], "sigma_noise": [5.0],
+             "policies": ["decode", "mean", "mcts-blackbox:iterations=20"]},
+        ],
+    }  # fmt: skip
+    run_experiment(parse_experiment(data, "s"), tmp_path, executor="serial", progress=False)
+    text = write_report(tmp_path).read_text()
+    assert "## (g) Sensing" in text and "Missing: no rows under" not in text
+    tables = tmp_path / "tables"
+    primary = pd.read_csv(tables / "primary_gaussian.csv")
+    rows = load_results(tmp_path)
+    gauss = rows[(rows["sensor"] == "gaussian") & (rows["policy"] == "mean")]
+    assert np.isclose(
+        primary.set_index("policy").loc["mean", "mean"], gauss["landing_value"].mean()
+    )
+    gap = pd.read_csv(tables / "sensing_gap.csv")
+    assert set(gap["sensor"]) == {"designed", "gaussian"}
+    assert (gap["Exact CE"] >= 0).all()
+    leak = pd.read_csv(tables / "sensing_leak.csv")
+    assert len(leak) == 1 and leak["decode CE"].notna().all()
+    calibration = pd.read_csv(tables / "sensing_calibration.csv")
+    assert set(calibration["sensor"]) == {"designed", "gaussian"}
+    assert ((calibration["coverage"] >= 0) & (calibration["coverage"] <= 1)).all()
+    claims = pd.read_csv(tables / "claims_gaussian.csv")
+    assert len(claims) == len(pd.read_csv(tables / "claims.csv"))
+    assert set(claims["changes"]) <= {"yes", "no"}

@@ -21,18 +21,22 @@ def is_reference(policy: str) -> bool:
 
 
 def primary_figure(
-    table: pd.DataFrame, path: str | Path, title: str, fmt: str | None = None
+    table: pd.DataFrame,
+    path: str | Path,
+    title: str,
+    fmt: str | None = None,
+    beta: float | None = None,
 ) -> None:
     """Mean, P1 and CE per policy with 95 % bootstrap intervals (SPEC §8 product (a)).
 
     ``table`` is a :func:`touchdown.sweep.summary_table`. Written as PNG (and PDF when
-    ``path`` ends in .pdf); references are hatched grey, the lander's policies blue, MCTS
-    policies orange.
+    ``path`` ends in .pdf); ``beta``, the metric's β, goes in the CE panel's title.
+    References are hatched grey, the lander's policies blue, MCTS policies orange.
     """
     metrics = [
         ("mean", "mean_lo", "mean_hi", "Mean landing value"),
         ("p1", "p1_lo", "p1_hi", "1st percentile (P1)"),
-        ("ce", "ce_lo", "ce_hi", "Certainty equivalent (CE, β=0.5)"),
+        ("ce", "ce_lo", "ce_hi", "Certainty equivalent (CE" + (f", β={beta:g})" if beta else ")")),
     ]
     labels = list(table["label"])
     y = np.arange(len(labels))[::-1]

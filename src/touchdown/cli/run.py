@@ -185,7 +185,9 @@ def compare(
             f"σ_noise = {params.sigma_noise:g} (95 % bootstrap intervals)"
         )
         fmt = Path(figure).suffix.lstrip(".").lower()
-        atomic_write(figure, lambda tmp: primary_figure(table, tmp, title, fmt=fmt))
+        atomic_write(
+            figure, lambda tmp: primary_figure(table, tmp, title, fmt=fmt, beta=params.beta)
+        )
         click.echo(f"wrote {figure}")
 
 

@@ -63,7 +63,7 @@ def primary_product(report: Report, rows: Rows, name: str = "primary") -> list[C
     if table is None:
         report.add(f"{heading}\n\nMissing: no evaluation rows {WHERE}.")
         return []
-    figure_results(report, table, name, rows.regime(*HEADLINE), HEADLINE)
+    figure_results(report, table, name, rows.regime(*HEADLINE), HEADLINE, rows.beta)
     report.add(
         f"{heading}\n\n![{name}](figures/{name}.png)\n\n" + report.table(table[COLUMNS], name)
     )
@@ -71,7 +71,12 @@ def primary_product(report: Report, rows: Rows, name: str = "primary") -> list[C
 
 
 def figure_results(
-    report: Report, table: pd.DataFrame, name: str, frame: pd.DataFrame, where: tuple[float, float]
+    report: Report,
+    table: pd.DataFrame,
+    name: str,
+    frame: pd.DataFrame,
+    where: tuple[float, float],
+    beta: float,
 ) -> None:
     """The primary figure of a summary table, titled from its rows."""
     path = report.out / "figures"
@@ -85,7 +90,9 @@ def figure_results(
     for ext in ("png", "pdf"):
         atomic_write(
             path / f"{name}.{ext}",
-            functools.partial(primary_figure, table.reset_index(drop=True), title=title, fmt=ext),
+            functools.partial(
+                primary_figure, table.reset_index(drop=True), title=title, fmt=ext, beta=beta
+            ),
         )
 
 

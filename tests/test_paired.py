@@ -109,17 +109,44 @@ def test_score_beta_is_a_policy_option_separate_from_the_metric_beta() -> None:
             PolicySpec.parse(bad)
 
 
-def test_resamples_do_not_depend_on_the_number_of_columns(monkeypatch) -> None:
-    """Spreads of two families are differenced resample by resample: a family's width must
-    not change which grids a resample draws, even when the bootstrap is chunked.
+def test_resampled_metrics_equal_the_metrics_of_the_resampled_values(monkeypatch) -> None:
+    """The bootstrap works on resample counts; it must equal the metric of the resampled
+    values themselves, chunked or not, whatever the number of columns.
     """
     import touchdown.paired as paired
 
-    monkeypatch.setattr(paired, "_CHUNK_ELEMENTS", 1000)  # force many small chunks
     rng = np.random.default_rng(7)
-    column = rng.normal(size=(300, 1))
-    narrow = paired.bootstrap_metric(column, "mean", BETA, n_boot=50, seed=3)[1][:, 0]
-    wide = paired.bootstrap_metric(np.repeat(column, 9, axis=1), "mean", BETA, 50, 3)[1]
-    # (equal up to summation order: numpy reduces a wider array in another order)
-    assert np.allclose(narrow, wide[:, 0], rtol=1e-12, atol=0)
-    assert np.allclose(wide[:, 0], wide[:, 8], rtol=1e-12, atol=0)
+    v = rng.normal(10, 4, size=(257, 3))
+    v[:, 2] = np.round(v[:, 2])  # ties in the ranks
+    idx = np.random.default_rng(3).integers(0, 257, size=(40, 257))
+    for name, direct in (
+        ("mean", v[idx].mean(axis=1)),
+        ("p1", np.percentile(v[idx], 1, axis=1)),
+        (
+            "ce",
+            np.stack([certainty_equivalent(v[idx][:, :, j], BETA, axis=1) for j in range(3)], 1),
+        ),
+    ):
+        _, boot = paired.bootstrap_metric(v, name, BETA, n_boot=40, seed=3)
+        assert np.allclose(boot, direct, rtol=1e-12, atol=1e-12), name
+        monkeypatch.setattr(paired, "_CHUNK_ELEMENTS", 1000)  # many small chunks
+        paired._cached_resamples.cache_clear()
+        _, chunked = paired.bootstrap_metric(v, name, BETA, n_boot=40, seed=3)
+        _, one = paired.bootstrap_metric(v[:, :1], name, BETA, n_boot=40, seed=3)
+        monkeypatch.undo()
+        paired._cached_resamples.cache_clear()
+        assert np.allclose(chunked, direct, rtol=1e-12, atol=1e-12), name
+        assert np.allclose(one[:, 0], direct[:, 0], rtol=1e-12, atol=1e-12), name
+
+
+def test_p1_of_resamples_that_draw_the_lowest_grids_rarely() -> None:
+    """A resample whose lowest values sit far down the sorted column takes the full count."""
+    import touchdown.paired as paired
+
+    v = np.arange(500.0)[:, None]
+    counts = np.zeros((2, 500))
+    counts[0, 400:] = 5.0  # nothing below 400: the head of the column holds no draws
+    counts[1] = 1.0
+    got = paired._resampled_metric(v, counts, "p1", BETA)[:, 0]
+    want = [np.percentile(np.repeat(v[:, 0], counts[r].astype(int)), 1) for r in range(2)]
+    assert np.allclose(got, want)

@@ -16,6 +16,7 @@ bootstrap is ``[n_boot, m]`` of the metric of every column under each resample o
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 
@@ -30,7 +31,7 @@ METRICS = ("mean", "p1", "ce")
 TIE_TOLERANCE = 1e-9
 #: Resamples of the bootstrap by default.
 N_BOOT = 2000
-#: Values resampled at once (bounds the memory of a bootstrap to about 64 MB).
+#: Resample counts held at once (bounds the memory of a bootstrap to about 64 MB).
 _CHUNK_ELEMENTS = 8_000_000
 
 
@@ -55,22 +56,71 @@ def metric(values: ArrayLike, name: str, beta: float, axis: int = 0) -> Array:
     raise ValueError(f"unknown metric {name!r} (known: {', '.join(METRICS)})")
 
 
-def _resamples(n: int, n_boot: int, seed: int, width: int = 1) -> Iterator[NDArray[np.int64]]:
-    """Bootstrap indices of grids from one seeded stream, drawn ``[chunk, n]`` at a time with
-    a chunk that depends on ``n`` only (so every set of columns of the same grids sees the
-    same resamples) and handed out in pieces of at most ~_CHUNK_ELEMENTS values of ``width``
-    columns.
+def _resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.float64], ...]:
+    """Bootstrap resamples of n grids as counts ``[chunk, n]`` (how often each grid is drawn),
+    from one seeded stream of grid indices drawn in chunks that depend on ``n`` only, so every
+    metric and every set of columns of the same grids sees the same resamples. The last two
+    (n, n_boot, seed) are kept: a report evaluates many contrasts on the same grids.
     """
+    return _cached_resamples(n, n_boot, seed)
+
+
+@functools.lru_cache(maxsize=2)
+def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.float64], ...]:
+    chunks = tuple(_draw_resamples(n, n_boot, seed))
+    for chunk in chunks:
+        chunk.flags.writeable = False
+    return chunks
+
+
+def _draw_resamples(n: int, n_boot: int, seed: int) -> Iterator[NDArray[np.float64]]:
     rng = np.random.default_rng(seed)
     chunk = max(1, min(n_boot, _CHUNK_ELEMENTS // max(1, n)))
-    piece = max(1, _CHUNK_ELEMENTS // max(1, n * width))
     done = 0
     while done < n_boot:
         size = min(chunk, n_boot - done)
         drawn = rng.integers(0, n, size=(size, n))
-        for first in range(0, size, piece):
-            yield drawn[first : first + piece]
+        flat = (drawn + n * np.arange(size)[:, None]).ravel()
+        yield np.bincount(flat, minlength=size * n).reshape(size, n).astype(np.float64)
         done += size
+
+
+def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
+    """The metric of every column of ``v`` ``[n, m]`` under each resample ``counts``
+    ``[B, n]``: ``[B, m]``, equal to the metric of the resampled values themselves (the
+    percentile with numpy's linear interpolation), without building them.
+    """
+    n = v.shape[0]
+    if name == "mean":
+        return np.asarray(counts @ v / n)
+    if name == "ce":
+        x = -beta * v
+        top = x.max(axis=0)
+        lse = np.log(counts @ np.exp(x - top) / n) + top
+        return np.asarray(-lse / beta)
+    if name == "p1":
+        h = 0.01 * (n - 1)
+        lo = int(np.floor(h))
+        hi = min(lo + 1, n - 1)
+        out = np.empty((counts.shape[0], v.shape[1]))
+        # The rank-hi value of a resample lies among the lowest values of the column: count
+        # draws over the lowest `head` sorted grids first, all of them only where that is short.
+        head = min(n, 2 * hi + 64)
+        for j in range(v.shape[1]):
+            order = np.argsort(v[:, j], kind="stable")
+            ranked = v[order, j]
+            cum = np.cumsum(counts[:, order[:head]], axis=1)
+            short = cum[:, -1] <= hi
+            if short.any():
+                full = np.cumsum(counts[np.ix_(short, order)], axis=1)
+            low = np.minimum((cum <= lo).sum(axis=1), n - 1)
+            high = np.minimum((cum <= hi).sum(axis=1), n - 1)
+            if short.any():
+                low[short] = np.minimum((full <= lo).sum(axis=1), n - 1)
+                high[short] = np.minimum((full <= hi).sum(axis=1), n - 1)
+            out[:, j] = ranked[low] + (h - lo) * (ranked[high] - ranked[low])
+        return out
+    raise ValueError(f"unknown metric {name!r} (known: {', '.join(METRICS)})")
 
 
 def bootstrap_metric(
@@ -96,10 +146,7 @@ def bootstrap_metric(
     if v.ndim != 2 or v.shape[0] == 0:
         raise ValueError("paired values must be a non-empty [n_grids, m] array")
     point = metric(v, name, beta, axis=0)
-    boots = [
-        metric(v[idx], name, beta, axis=1)
-        for idx in _resamples(v.shape[0], n_boot, seed, v.shape[1])
-    ]
+    boots = [_resampled_metric(v, c, name, beta) for c in _resamples(v.shape[0], n_boot, seed)]
     return point, np.concatenate(boots, axis=0)
 
 

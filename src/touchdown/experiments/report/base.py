@@ -181,11 +181,10 @@ def aligned(
     """
     world = [c for c in WORLD if c in frame]
     sub = frame[frame["policy"].isin(list(policies))]
-    if sub.empty:
+    if sub.empty or sub["policy"].nunique() < len(set(policies)):
         return np.empty((0, len(policies)))
-    table = sub.pivot_table(index=world, columns="policy", values=column, aggfunc="first")
-    if any(p not in table.columns for p in policies):
-        return np.empty((0, len(policies)))
+    sub = sub.drop_duplicates([*world, "policy"])
+    table = sub.set_index([*world, "policy"])[column].unstack("policy")
     return table[list(policies)].dropna().to_numpy(dtype=np.float64)
 
 

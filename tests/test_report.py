@@ -206,3 +206,24 @@ def test_sensing_product_under_both_sensors(tmp_path: Path) -> None:
     claims = pd.read_csv(tables / "claims_gaussian.csv")
     assert len(claims) == len(pd.read_csv(tables / "claims.csv"))
     assert set(claims["changes"]) <= {"yes", "no"}
+
+
+def test_cli_compare_and_report_with_a_baseline(tmp_path: Path, capsys) -> None:
+    from touchdown.cli import main
+
+    argv = ["compare", "--policies", "mean,entropic-max:explore", "--grids", "8", "--rows", "12",
+            "--cols", "12", "--z0", "10", "--z-upd", "7", "--baseline", "mean"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "paired against Mean" in out
+    line = [x for x in out.splitlines() if x.startswith("Max σ expl") and "/" in x][-1]
+    wins, ties, losses = (int(n) for n in line.split()[3].split("/"))
+    assert wins + ties + losses == 8
+    assert main([*argv[:-1], "cvar"]) == 2  # a baseline that is not among the policies
+    readme = tmp_path / "README.md"
+    readme.write_text(f"x\n{headline_block(ROOT / 'docs' / 'results')}\n")
+    study = {"name": "s", "seed": 0, "grids": 2, "block": 2, "k": [15], "sigma_noise": [5.0],
+             "policies": ["mean", "oracle-exact"]}  # fmt: skip
+    out_dir = _run(tmp_path / "run", study)
+    assert main(["report", str(out_dir), "--readme", str(readme), "--baseline", "mean"]) == 0
+    assert "over 2 grids" in readme_block(readme) and "| Mean |" in readme_block(readme)

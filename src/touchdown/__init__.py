@@ -27,7 +27,7 @@ __version__ = "0.1.0"
 #: to import and most runs draw nothing).
 _RENDER_EXPORTS = ("frame_rgb", "replay_beliefs", "save_episode_picture", "summary_figure")
 #: The results API of :mod:`touchdown.results`, imported on first use (it needs pandas).
-_RESULTS_EXPORTS = ("Comparison", "compare", "load_results", "paired", "summarize")
+_RESULTS_EXPORTS = ("Comparison", "compare", "load_results", "paired_table", "summarize")
 
 
 def __getattr__(name: str) -> Any:
@@ -66,7 +66,7 @@ __all__ = [
     "load_terrain",
     "make_terrain",
     "oracle_exact_target",
-    "paired",
+    "paired_table",
     "policy_names",
     "register_policy",
     "register_prior",

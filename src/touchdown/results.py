@@ -152,7 +152,7 @@ def summarize(
     return pd.DataFrame(out)
 
 
-def paired(
+def paired_table(
     rows: pd.DataFrame,
     baseline: str,
     beta: float = 0.5,
@@ -263,7 +263,7 @@ def compare(
     table = summarize(frame, params.beta)
     comparison = None
     if baseline is not None:
-        comparison = paired(frame, baseline, params.beta, n_boot=n_boot)
+        comparison = paired_table(frame, baseline, params.beta, n_boot=n_boot)
     return Comparison(frame, table, comparison)
 
 

@@ -170,11 +170,11 @@ def compare(
     )
     click.echo(format_summary(table))
     if baseline is not None:
-        from touchdown.results import format_paired, paired
+        from touchdown.results import format_paired, paired_table
 
         frame = pd.DataFrame(rows).assign(seed=seed)
         click.echo(f"\npaired against {PolicySpec.parse(baseline).label} (policy − baseline):")
-        click.echo(format_paired(paired(frame, baseline, params.beta)))
+        click.echo(format_paired(paired_table(frame, baseline, params.beta)))
     if csv_path:
         atomic_write(csv_path, lambda tmp: table.to_csv(tmp, index=False))
     if figure:

@@ -76,7 +76,9 @@ def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float]]:
         table["median of"] = "per-episode medians"
     else:
         timed = table["policy"].isin(list(medians))
-        table.loc[timed, "median_ms"] = table.loc[timed, "policy"].map(medians)
+        table["median_ms"] = [
+            medians.get(p, m) for p, m in zip(table["policy"], table["median_ms"], strict=True)
+        ]
         table["median of"] = np.where(timed, "all decisions", "batched block time per decision")
     return table, where
 

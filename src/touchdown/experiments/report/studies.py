@@ -20,7 +20,7 @@ from touchdown.experiments.report.claims import ClaimResult
 from touchdown.experiments.report.primary import COLUMNS
 from touchdown.files import atomic_write
 from touchdown.paired import N_BOOT
-from touchdown.results import paired
+from touchdown.results import paired_table
 from touchdown.sweep import summary_table
 
 _PAIRED_COLUMNS = [
@@ -99,7 +99,7 @@ def study_product(
                 image = study_figure(report, table, name, f"{study}: {where}".replace("`", ""))
                 block = f"#### {where}\n\n{image}\n\n" + report.table(table[COLUMNS], name)
                 if baseline_key is not None and baseline_key in set(here["policy"]):
-                    versus = paired(here, baseline_key, rows.beta, n_boot=n_boot)
+                    versus = paired_table(here, baseline_key, rows.beta, n_boot=n_boot)
                     if not versus.empty:
                         block += f"\n\nAgainst `{baseline_key}`:\n\n" + report.table(
                             versus[_PAIRED_COLUMNS], f"{name}__vs_baseline"
@@ -113,4 +113,4 @@ def study_product(
 
 def baseline_table(rows: Rows, baseline: str, n_boot: int = N_BOOT) -> pd.DataFrame:
     """Every evaluation policy against ``baseline``, per (sensor, terrain, regime)."""
-    return paired(rows.all[rows.all["role"] == "eval"], baseline, rows.beta, n_boot=n_boot)
+    return paired_table(rows.all[rows.all["role"] == "eval"], baseline, rows.beta, n_boot=n_boot)

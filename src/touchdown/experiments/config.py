@@ -48,6 +48,8 @@ _STUDY_KEYS = {
     "role",
     "sensors",
     "calibration",
+    "terrain",
+    "terrain_params",
 }
 _TOP_KEYS = {"name", "description", "params", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
@@ -73,6 +75,9 @@ class Study:
             experiment's ``sensor`` parameter. A policy that applies only under some sensors
             (``decode``) runs only under those.
         calibration: Add the calibration tallies (``cover_n_*``, ``cover_hit_*``) to the rows.
+        terrain: Whole-terrain generator of its grids (``smooth``: SPEC §2's default;
+            ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement).
+        terrain_params: The generator's parameters, as sorted (name, value) pairs.
 
     """
 
@@ -87,6 +92,8 @@ class Study:
     pairs: tuple[tuple[float, float], ...] | None = None
     sensors: tuple[str, ...] | None = None
     calibration: bool = False
+    terrain: str = "smooth"
+    terrain_params: tuple[tuple[str, Any], ...] = ()
 
     @property
     def regimes(self) -> list[tuple[float, float]]:
@@ -197,6 +204,36 @@ def _int(value: Any, where: str, key: str, minimum: int) -> int:
     return value
 
 
+def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    """A study's ``terrain`` and ``[study.terrain_params]``, checked in one line each."""
+    from touchdown.terrain import terrain_generators
+
+    name = raw.get("terrain", "smooth")
+    known = terrain_generators()
+    if not isinstance(name, str) or name not in known:
+        raise TouchdownError(
+            f"{where}: unknown terrain {name!r} (known: {', '.join(sorted(known))})"
+        )
+    options = raw.get("terrain_params", {})
+    if not isinstance(options, dict):
+        raise TouchdownError(f"{where}: terrain_params must be a table")
+    if name == "smooth":
+        if options:
+            raise TouchdownError(f"{where}: terrain 'smooth' takes no terrain_params")
+        return name, ()
+    for key in ("sigma_noise", "regimes"):
+        if key in raw:
+            raise TouchdownError(
+                f"{where}: terrain {name!r} sets sigma_noise from each terrain's refinement; "
+                f"drop {key} from the study"
+            )
+    if name == "lunar":
+        from touchdown.dem.lunar import LunarParams
+
+        LunarParams.from_options(options, where=f"{where}: terrain_params")
+    return name, tuple(sorted(options.items()))
+
+
 def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
     """Validate a parsed TOML document into an :class:`Experiment`."""
     for key in data:
@@ -285,6 +322,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         calibration = raw.get("calibration", False)
         if not isinstance(calibration, bool):
             raise TouchdownError(f"{where}: calibration must be true or false")
+        terrain, terrain_params = _terrain(raw, where)
         studies.append(
             Study(
                 name=name,
@@ -298,6 +336,8 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 pairs=pairs,
                 sensors=sensors,
                 calibration=calibration,
+                terrain=terrain,
+                terrain_params=terrain_params,
             )
         )
     return Experiment(

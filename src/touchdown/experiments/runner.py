@@ -14,10 +14,11 @@ import os
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from touchdown.errors import TouchdownError
@@ -44,13 +45,17 @@ class Task:
     last: int
     policies: tuple[PolicySpec, ...]
     calibration: bool = False
+    terrain: str = "smooth"
+    terrain_params: tuple[tuple[str, Any], ...] = ()
 
     @property
     def shard_name(self) -> str:
         """The shard file's name (unique per task; the sensor is named unless designed)."""
         sensor = "" if self.params.sensor == "designed" else f"__{self.params.sensor}"
+        # A physical terrain sets σ_noise per grid, so its shards name the terrain instead.
+        noise = f"s{self.params.sigma_noise:g}" if self.terrain == "smooth" else self.terrain
         return (
-            f"{self.study}{sensor}__k{self.params.k:g}__s{self.params.sigma_noise:g}"
+            f"{self.study}{sensor}__k{self.params.k:g}__{noise}"
             f"__g{self.first:05d}-{self.last - 1:05d}.parquet"
         )
 
@@ -83,6 +88,8 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
                             last,
                             policies,
                             study.calibration,
+                            study.terrain,
+                            study.terrain_params,
                         )  # fmt: skip
                     )
     return tasks
@@ -96,6 +103,8 @@ def run_task(task: Task) -> pd.DataFrame:
         task.seed,
         range(task.first, task.last),
         calibration=task.calibration,
+        terrain=task.terrain,
+        terrain_options=dict(task.terrain_params),
     )
     columns = list(EPISODE_COLUMNS) + (list(CALIBRATION_COLUMNS) if task.calibration else [])
     frame = pd.DataFrame(rows, columns=columns)
@@ -176,31 +185,32 @@ PILOT_GRIDS = 3
 def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> float:
     """Estimated wall time of ``tasks`` on ``workers`` workers, from a short timed pilot.
 
-    The pilot runs every distinct (policy, regime) of the tasks on its first ``pilot_grids``
-    grids (after one untimed warm-up episode per policy, which loads compiled code), the way a
-    task runs them (rows built, frame made). Each task's cost is its grids times the per-grid
-    cost of its policies; the tasks are then scheduled first-in first-out on the workers as
-    the executors hand them out, so one long task is not divided among idle workers.
+    For every distinct (policy set, regime) of the tasks the pilot runs the task's policies on
+    its first ``pilot_grids`` grids, one timed one-grid task per grid, exactly as a task runs
+    them (terrain drawn, rows built, frame made), after one untimed warm-up grid per policy set
+    that loads compiled code. The median of those times is the per-grid cost, so one grid
+    slowed by a busy machine does not dominate. Each task's cost is its grids times that
+    per-grid cost; the tasks are then scheduled first-in first-out on the workers as the
+    executors hand them out, so one long task is not divided among idle workers, and more
+    workers than the machine has cores run no faster than that many.
     """
-    per_grid: dict[tuple[str, Params], float] = {}
-    warm: set[str] = set()
+    per_grid: dict[tuple[tuple[PolicySpec, ...], Params], float] = {}
+    warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
-        cost = 0.0
-        for spec in task.policies:
-            key = (spec.key, task.params)
-            if key not in per_grid:
-                if spec.key not in warm:
-                    run_task(Task(task.study, task.role, task.params, task.seed, 0, 1, (spec,)))
-                    warm.add(spec.key)
-                n = max(1, min(pilot_grids, task.last - task.first))
-                probe = Task(task.study, task.role, task.params, task.seed, 0, n, (spec,))
+        key = (task.policies, task.params)
+        if key not in per_grid:
+            if task.policies not in warm:
+                run_task(replace(task, first=0, last=1))
+                warm.add(task.policies)
+            times = []
+            for grid in range(max(1, min(pilot_grids, task.last - task.first))):
                 t0 = time.perf_counter()
-                run_task(probe)
-                per_grid[key] = (time.perf_counter() - t0) / n
-            cost += per_grid[key] * (task.last - task.first)
-        costs.append(cost)
-    return fifo_makespan(costs, workers)
+                run_task(replace(task, first=grid, last=grid + 1))
+                times.append(time.perf_counter() - t0)
+            per_grid[key] = float(np.median(times))
+        costs.append(per_grid[key] * (task.last - task.first))
+    return fifo_makespan(costs, min(workers, os.cpu_count() or workers))
 
 
 def fifo_makespan(costs: list[float], workers: int) -> float:
@@ -357,6 +367,9 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
             entry["sensors"] = list(s.sensors)
         if s.calibration:
             entry["calibration"] = True
+        if s.terrain != "smooth" or s.terrain_params:
+            entry["terrain"] = s.terrain
+            entry["terrain_params"] = dict(s.terrain_params)
         studies.append(entry)
     return {
         "name": experiment.name,

@@ -1,10 +1,13 @@
 """The ``paper-large`` preset, derived from ``paper`` (SPEC §8; issue 9 item 5).
 
-Every study of ``paper`` whose policies are all closed-form heuristics (evaluation and
-tuning alike) runs at :data:`HEURISTIC_GRIDS` grids per regime; MCTS policies run at
-:data:`MCTS_GRIDS`. A study that mixes the two (the ``sensing`` study) is split into its
-heuristic part, which keeps the name, and ``<name>-mcts``. Grids 0 … N − 1 of a study's
-seed are drawn as SPEC §2 says, so the first 1000 grids are the ``paper`` preset's.
+Every study of ``paper`` on the default terrain runs its closed-form heuristics (evaluation and
+tuning studies alike) at :data:`HEURISTIC_GRIDS` grids per regime on the batched engine, and
+its MCTS policies on the paper's grids, at most :data:`MCTS_GRIDS`. A study that mixes the two
+(``sensing``) is split into its heuristic part, which keeps the name, and ``<name>-mcts``. The
+calibration tallies force every episode through ``run_episode``, so a calibration study keeps
+them only in a ``<name>-calibration`` copy on the paper's grids. Studies on other terrains
+(the lunar DEMs, about 40 ms per episode) keep the paper's grids. Grids 0 … N − 1 of a seed
+are drawn as SPEC §2 says, so the first grids are the ``paper`` preset's.
 """
 
 from __future__ import annotations
@@ -25,9 +28,12 @@ def is_mcts(policy: str) -> bool:
 
 
 def paper_large(paper: Experiment) -> Experiment:
-    """``paper`` with its heuristic studies at 20,000 grids and its MCTS at 1000."""
+    """``paper`` with its heuristic studies at 20,000 grids and its MCTS at ≤ 1000."""
     studies: list[Study] = []
     for study in paper.studies:
+        if getattr(study, "terrain", "smooth") != "smooth":
+            studies.append(study)
+            continue
         heuristic = tuple(p for p in study.policies if not is_mcts(p.key))
         mcts = tuple(p for p in study.policies if is_mcts(p.key))
         if heuristic:
@@ -37,13 +43,21 @@ def paper_large(paper: Experiment) -> Experiment:
                     policies=heuristic,
                     grids=HEURISTIC_GRIDS,
                     block=HEURISTIC_BLOCK,
+                    calibration=False,
                 )
             )
+            if study.calibration:
+                studies.append(replace(study, name=f"{study.name}-calibration", policies=heuristic))
         if mcts:
-            name = f"{study.name}-mcts" if heuristic else study.name
+            grids = min(study.grids, MCTS_GRIDS)
             studies.append(
                 replace(
-                    study, name=name, policies=mcts, grids=MCTS_GRIDS, block=min(study.block, 50)
+                    study,
+                    name=f"{study.name}-mcts" if heuristic else study.name,
+                    policies=mcts,
+                    grids=grids,
+                    block=min(study.block, 50, grids),
+                    calibration=False,
                 )
             )
     return Experiment(
@@ -51,8 +65,9 @@ def paper_large(paper: Experiment) -> Experiment:
         params=paper.params,
         studies=tuple(studies),
         description=(
-            f"The paper preset with every heuristic study at {HEURISTIC_GRIDS} grids per "
-            f"regime and every MCTS policy at {MCTS_GRIDS} (tuning grids seed 1, "
-            "evaluation grids seed 0)."
+            f"The paper preset with every heuristic study on the default terrain at "
+            f"{HEURISTIC_GRIDS} grids per regime, MCTS policies on the paper's grids (at most "
+            f"{MCTS_GRIDS}), calibration tallies and lunar-terrain studies on the paper's grids "
+            "(tuning grids seed 1, evaluation grids seed 0)."
         ),
     )

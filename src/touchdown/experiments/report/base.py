@@ -97,6 +97,8 @@ class Rows:
         beta: The metric's β (SPEC §7).
         all: Every row, every sensor and terrain (deduplicated evaluation rows and tuning
             rows), for products that choose their own.
+        raw: Every stored row as read, duplicates included (e.g. the calibration copy of a
+            study's first grids).
         evals: Evaluation rows of :attr:`sensor` on :attr:`terrain`, one per (world, policy).
         tuning: Tuning rows of :attr:`sensor` on :attr:`terrain`.
         sensor: The sensor the paper's products read.
@@ -108,6 +110,7 @@ class Rows:
     manifest: dict[str, Any]
     beta: float
     all: pd.DataFrame
+    raw: pd.DataFrame
     evals: pd.DataFrame
     tuning: pd.DataFrame
     sensor: str = PAPER_SENSOR
@@ -135,6 +138,7 @@ class Rows:
             manifest=manifest or {},
             beta=beta,
             all=everything,
+            raw=frame,
             evals=everything[mine & (everything["role"] == "eval")],
             tuning=everything[mine & (everything["role"] == "tuning")],
             sensor=sensor,

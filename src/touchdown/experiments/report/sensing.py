@@ -107,9 +107,9 @@ def calibration_table(rows: Rows, seed: int = 0) -> pd.DataFrame:
     central 90 % interval (SPEC §10), with a 95 % bootstrap interval over episodes.
     """
     names = [f"cover_n_{b}" for b in range(BANDS)] + [f"cover_hit_{b}" for b in range(BANDS)]
-    if any(n not in rows.all for n in names):
+    if any(n not in rows.raw for n in names):
         return pd.DataFrame()
-    frame = rows.all.dropna(subset=names)
+    frame = rows.raw.dropna(subset=names)
     out = []
     rng = np.random.default_rng(seed)
     for sensor, group in frame.groupby("sensor", sort=False):

@@ -9,6 +9,7 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields, replace
 from typing import Any
@@ -35,6 +36,8 @@ class PolicySpec:
         lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
         policy_seed: Seed of the policy's own random stream (``mcts-belief``, and
             ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
+        beta: β of the planner's score (the entropic scores of SPEC §4), separate from the
+            metric's β of §7 that the report uses; ``None`` means the problem's ``beta``.
 
     """
 
@@ -46,6 +49,7 @@ class PolicySpec:
     score: str | None = None
     lambda_explore: float | None = None
     policy_seed: int | None = None
+    beta: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -65,6 +69,8 @@ class PolicySpec:
             )
         if self.lambda_explore is not None and self.lambda_explore < 0:
             raise TouchdownError(f"lambda_explore must be >= 0, got {self.lambda_explore}")
+        if self.beta is not None and not (math.isfinite(self.beta) and self.beta > 0):
+            raise TouchdownError(f"beta must be > 0, got {self.beta}")
         if self.policy_seed is not None and self.policy_seed < 0:
             raise TouchdownError(f"policy seed must be >= 0, got {self.policy_seed}")
         for setting, (applies, where) in _SETTING_APPLIES.items():
@@ -117,6 +123,7 @@ class PolicySpec:
             "score",
             "lambda_explore",
             "policy_seed",
+            "beta",
         ):
             value = getattr(self, field)
             if value is not None:
@@ -133,6 +140,8 @@ class PolicySpec:
             base = f"{base} ({self.score})"
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
+        if self.beta is not None:
+            base = f"{base} β={self.beta:g}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
         if self.policy_seed is not None:
@@ -186,6 +195,7 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
     "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
+    "beta": (lambda s: s.name in SCORES, "one-step planners on a score (SPEC §4)"),
 }
 
 
@@ -261,10 +271,16 @@ def policy_names() -> list[str]:
 
 
 def spec_params(spec: PolicySpec, params: Params) -> Params:
-    """The problem parameters as the policy sees them (its own α and λ_explore, if set)."""
+    """The problem parameters as the policy sees them (its own α, λ_explore and score β, if
+    set).
+    """
     changes = {
         name: value
-        for name, value in (("alpha", spec.alpha), ("lambda_explore", spec.lambda_explore))
+        for name, value in (
+            ("alpha", spec.alpha),
+            ("lambda_explore", spec.lambda_explore),
+            ("beta", spec.beta),
+        )
         if value is not None
     }
     return params.with_(**changes) if changes else params

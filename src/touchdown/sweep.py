@@ -32,6 +32,7 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "step_ms_mean",
     "step_ms_median",
     "terrain",
+    "step_ms",
 )
 
 
@@ -67,8 +68,9 @@ def episode_rows(
     and exploratory, ``decode``, ``oracle-exact``) runs there on the whole block of grids,
     bit-identical to :func:`touchdown.simulate.run_episode` in landing cell, value and lateral
     moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
-    decision (looks included: the kernel does not time decisions one by one). Every other
-    policy (custom scores, MCTS) runs through ``run_episode``. With ``calibration`` every
+    decision (looks included: the kernel does not time decisions one by one) and ``step_ms``
+    is None. Every other policy (custom scores, MCTS) runs through ``run_episode``, and
+    ``step_ms`` holds each of its decisions' times in ms. With ``calibration`` every
     episode runs through ``run_episode`` and its row also carries the
     :class:`touchdown.calibration.CoverageTally` of its looks.
 
@@ -145,6 +147,8 @@ def _run_block(
                 record.landing_cell[0], record.landing_cell[1], ms_mean, ms_median,
                 terrain_name,
             )  # fmt: skip
+            # Every decision's time (ms), for medians over all decisions.
+            row["step_ms"] = (np.asarray(record.step_seconds) * 1e3).astype(np.float32)
             if tally is not None:
                 row.update(tally.columns())
             rows_of[(lo + g, s)] = row
@@ -185,6 +189,7 @@ def _row(
         "step_ms_mean": ms_mean,
         "step_ms_median": ms_median,
         "terrain": terrain,
+        "step_ms": None,
     }
 
 

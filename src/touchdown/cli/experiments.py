@@ -43,6 +43,11 @@ _address = click.option(
 _grids = click.option(
     "--grids", type=click.IntRange(min=1), help="Grids per regime for every study."
 )
+_grid_scale = click.option(
+    "--grid-scale",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Multiply every study's grids per regime by this factor (after --grids).",
+)
 _out = click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Output folder OUT."
 )
@@ -60,7 +65,7 @@ def format_duration(seconds: float) -> str:
 def _run_options(fn: F) -> F:
     """The options shared by ``run`` and ``reproduce``, the problem options included."""
     fn = problem_options(fn)
-    for option in (_address, _resume, _workers, _executor, _grids, _out):
+    for option in (_address, _resume, _workers, _executor, _grid_scale, _grids, _out):
         fn = option(fn)
     return fn
 
@@ -69,6 +74,7 @@ def _run(
     source: str,
     out: str,
     grids: int | None,
+    grid_scale: float | None,
     executor: str,
     workers: int | None,
     resume: bool,
@@ -86,6 +92,8 @@ def _run(
         experiment = experiment.with_params(changes)
     if grids:
         experiment = experiment.with_grids(grids)
+    if grid_scale:
+        experiment = experiment.scale_grids(grid_scale)
     if address is not None and executor != "dask":
         raise TouchdownError("--address needs --executor dask")
     n_workers = 1 if executor == "serial" else (workers or os.cpu_count() or 1)
@@ -120,13 +128,31 @@ def run(experiment: str, **options: Any) -> None:
 
 @cli.command()
 @click.argument("out", type=click.Path(file_okay=False))
-def report(out: str) -> None:
+@click.option(
+    "--baseline",
+    help="Compare every policy with this one on the same grids (paired), per study and regime.",
+)
+@click.option(
+    "--readme",
+    type=click.Path(dir_okay=False, exists=True),
+    help="Rewrite this README's headline block from the report's tables.",
+)
+def report(out: str, baseline: str | None, readme: str | None) -> None:
     """Write OUT/REPORT.md with figures and tables from the stored rows only."""
     from touchdown.experiments.report import write_report
 
     if not Path(out).is_dir():
         raise TouchdownError(f"{out} is not a folder of results")
-    click.echo(f"wrote {write_report(out)}")
+    if readme:
+        from touchdown.experiments.report.readme import readme_block
+
+        readme_block(readme)  # refuse a README without markers before the report runs
+    click.echo(f"wrote {write_report(out, baseline=baseline)}")
+    if readme:
+        from touchdown.experiments.report.readme import update_readme
+
+        changed = update_readme(readme, out)
+        click.echo(f"{'updated' if changed else 'unchanged'}: headline block of {readme}")
 
 
 @cli.command()

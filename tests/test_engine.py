@@ -101,7 +101,7 @@ def test_batched_sweep_rows_equal_the_run_episode_rows(sensor):
     specs = [PolicySpec.parse(p) for p in ("mean:explore", "mcts-mean:iterations=20", "cvar")]
     fast = episode_rows(params, specs, 5, range(3, 7))
     slow = episode_rows(params, specs, 5, range(3, 7), batched=False)
-    timing = ("step_ms_mean", "step_ms_median")
+    timing = ("step_ms_mean", "step_ms_median", "step_ms")  # wall times
     assert [r["policy"] for r in fast] == [r["policy"] for r in slow]
     for a, b in zip(fast, slow, strict=True):
         assert {k: v for k, v in a.items() if k not in timing} == {

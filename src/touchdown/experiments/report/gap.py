@@ -12,6 +12,7 @@ from touchdown.experiments.report.base import (
     HEADLINE,
     Report,
     Rows,
+    is_heuristic,
     label,
     per_policy,
     regime,
@@ -25,7 +26,6 @@ from touchdown.experiments.report.claims import (
     decide,
     not_tested,
 )
-from touchdown.plots import is_reference
 
 #: Reference policy → its column name in the gap table.
 REFERENCES = (("mcts-oracle", "Oracle"), ("mcts-blackbox", "Blackbox"), ("oracle-exact", "Exact"))
@@ -45,9 +45,11 @@ def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
 
 
 def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
-    """The non-reference policy with the highest CE in ``frame`` (the paper's "Best")."""
+    """The closed-form heuristic with the highest CE in ``frame`` (the paper's "Best": no
+    reference, no MCTS, no diagnostic such as ``decode``).
+    """
     stats = per_policy(frame, beta)
-    candidates = {p: m for p, m in stats.items() if not is_reference(p)}
+    candidates = {p: m for p, m in stats.items() if is_heuristic(p)}
     if not candidates:
         return None
     return max(candidates, key=lambda p: candidates[p][2])
@@ -81,7 +83,7 @@ def gap_product(report: Report, rows: Rows) -> list[ClaimResult]:
         return []
     text = (
         f"{heading}\n\n"
-        "Per regime, the non-reference policy with the highest CE and (reference − best) for "
+        "Per regime, the closed-form heuristic with the highest CE and (reference − best) for "
         "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
         "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
     )

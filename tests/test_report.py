@@ -227,3 +227,18 @@ def test_cli_compare_and_report_with_a_baseline(tmp_path: Path, capsys) -> None:
     out_dir = _run(tmp_path / "run", study)
     assert main(["report", str(out_dir), "--readme", str(readme), "--baseline", "mean"]) == 0
     assert "over 2 grids" in readme_block(readme) and "| Mean |" in readme_block(readme)
+
+
+def test_compute_time_median_is_over_all_decisions(tmp_path: Path) -> None:
+    study = {"name": "t", "seed": 0, "grids": 4, "block": 2, "k": [15], "sigma_noise": [5.0],
+             "policies": ["mean", "mcts-mean:iterations=30"]}  # fmt: skip
+    out = _run(tmp_path, study)
+    write_report(out)
+    table = pd.read_csv(out / "tables" / "compute_time.csv").set_index("policy")
+    rows = load_results(out, decision_times=True)
+    mcts = rows[rows["policy"] == "mcts-mean:iterations=30"]
+    every = np.concatenate([np.asarray(v) for v in mcts["step_ms"]])
+    assert len(every) == 4 * TINY["z0"]
+    assert table.loc["mcts-mean:iterations=30", "median_ms"] == pytest.approx(np.median(every))
+    assert table.loc["mcts-mean:iterations=30", "median of"] == "all decisions"
+    assert table.loc["mean", "median of"] == "batched block time per decision"

@@ -71,12 +71,19 @@ def with_defaults(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.assign(**missing) if missing else rows
 
 
-def load_results(out: str | Path, decision_times: bool = False) -> pd.DataFrame:
+def load_results(
+    out: str | Path,
+    decision_times: bool = False,
+    columns: Sequence[str] | None = None,
+    regime: tuple[float, float] | None = None,
+) -> pd.DataFrame:
     """Every episode row stored under ``OUT/episodes`` (the columns of this module's table).
 
     Args:
         out: An experiment's output folder (``touchdown run ... --out OUT``).
         decision_times: Also read the ``step_ms`` list column (every decision's time).
+        columns: Read only these columns (those a shard lacks are left out or defaulted).
+        regime: Read only the rows of this (k, σ_noise).
 
     Raises:
         TouchdownError: ``OUT`` holds no shards, or a shard cannot be read.
@@ -92,14 +99,20 @@ def load_results(out: str | Path, decision_times: bool = False) -> pd.DataFrame:
     for shard in shards:
         try:
             names = pq.read_schema(shard).names
-            columns = [c for c in names if decision_times or c != DECISION_TIMES]
-            frames.append(pq.read_table(shard, columns=columns).to_pandas())
+            wanted = [
+                c
+                for c in names
+                if (decision_times or c != DECISION_TIMES) and (columns is None or c in columns)
+            ]
+            filters = None
+            if regime is not None:
+                filters = [("k", "==", float(regime[0])), ("sigma_noise", "==", float(regime[1]))]
+            frames.append(pq.read_table(shard, columns=wanted, filters=filters).to_pandas())
         except Exception as exc:  # pyarrow raises several types for a damaged file
             raise TouchdownError(f"cannot read shard {shard} ({exc})") from None
     frame = with_defaults(pd.concat(frames, ignore_index=True))
-    return frame.sort_values(
-        ["study", "k", "sigma_noise", "grid", "policy_order"], kind="stable"
-    ).reset_index(drop=True)
+    order = [c for c in ("study", "k", "sigma_noise", "grid", "policy_order") if c in frame]
+    return frame.sort_values(order, kind="stable").reset_index(drop=True)
 
 
 @overload

@@ -34,8 +34,14 @@ def decision_medians(rows: Rows, k: float, sigma: float) -> dict[str, float] | N
     whose decisions were timed one by one (the ``step_ms`` lists); None if the rows predate
     those lists.
     """
+    needed = ["study", "role", "seed", "k", "sigma_noise", "sensor", "terrain", "grid"]
     try:
-        frame = load_results(rows.out, decision_times=True)
+        frame = load_results(
+            rows.out,
+            decision_times=True,
+            columns=[*needed, "policy", "policy_order", "step_ms"],
+            regime=(k, sigma),
+        )
     except TouchdownError:  # in-memory rows: no shards to read the lists from
         return None
     if "step_ms" not in frame:

@@ -298,18 +298,13 @@ def test_rows_carry_the_terrain_and_product_h_reads_them(tmp_path):
     for grid, sigma in sigmas.items():
         assert sigma == pytest.approx(make_terrain(params, 0, grid, generator="lunar").sigma_noise)
     rows["seed"] = 0
-    text, claims = physical_product(pd.concat([rows, smooth.assign(seed=0)]), tmp_path, params)
+    text = physical_product(pd.concat([rows, smooth.assign(seed=0)]), tmp_path, params)
     assert "(h) Physical terrain" in text
     assert (tmp_path / "figures" / "physical.png").is_file()
     table = pd.read_csv(tmp_path / "tables" / "physical.csv")
     assert table["grids"].eq(3).all() and len(table) == len(specs)
     mean_row = table[table["label"] == "Mean"].iloc[0]
     assert mean_row["mean"] == pytest.approx(rows[rows.policy == "mean"]["landing_value"].mean())
-    verdicts = {c["claim"]: c["verdict"] for c in claims}
-    assert (
-        verdicts["every landing value is at most the grid's oracle-exact value (lunar terrain)"]
-        == "holds"
-    )
     stats_table = pd.read_csv(tmp_path / "tables" / "physical_refinement.csv")
     assert stats_table["terrains"].iloc[0] == 3
 

@@ -6,7 +6,8 @@ the §7 metrics; a figure of mean, P1 and CE per policy; how far the refinement 
 terrains is from SPEC §2's white Gaussian noise (histogram of the standardised refinement
 against N(0, 1), skewness, excess kurtosis, Kolmogorov–Smirnov distance, and the spatial
 autocorrelation at lags 1…5 cells, where white noise has 0), from terrains regenerated from
-the rows' seeds (cheap: no episode is re-run); and the paper's claims re-tested there.
+the rows' seeds (cheap: no episode is re-run). The claims re-tested there, with paired
+intervals, are :mod:`touchdown.experiments.report.physical`'s.
 """
 
 from __future__ import annotations
@@ -34,7 +35,6 @@ from touchdown.terrain import make_terrain  # noqa: E402
 LAGS = (1, 2, 3, 4, 5)
 #: At most this many grids per seed are regenerated for the refinement statistics.
 MAX_TERRAINS = 100
-_RISK_AVERSE = ("entropic-cell", "entropic-max", "entropic-mean", "entropic-min", "cvar", "evar")
 
 
 def autocorrelation(field: np.ndarray, lags: tuple[int, ...] = LAGS) -> np.ndarray:
@@ -195,100 +195,14 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
     return fig
 
 
-def _stat(table: pd.DataFrame, policy: str, metric: str, **where: Any) -> float:
-    sel = table["policy"] == policy
-    for key, value in where.items():
-        sel &= table[key] == value
-    values = table.loc[sel, metric]
-    return float(values.iloc[0]) if len(values) else float("nan")
-
-
-def _named(present: set[str], name: str) -> str | None:
-    """The first policy key (sorted) whose policy name is ``name``, if any."""
-    keys = sorted(p for p in present if PolicySpec.parse(p).name == name)
-    return keys[0] if keys else None
-
-
-def _claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[dict[str, str]]:
-    claims: list[dict[str, str]] = []
-
-    def claim(text: str, numbers: str, holds: bool | None) -> None:
-        verdict = (
-            "not tested (rows missing)"
-            if holds is None
-            else ("holds" if holds else "does not hold")
-        )
-        claims.append(
-            {"claim": text + " (lunar terrain)", "numbers here": numbers, "verdict": verdict}
-        )
-
-    regimes = table[[c for c in ("k", "sensor") if c in table]].drop_duplicates()
-    for _, regime in regimes.iterrows():
-        where = regime.to_dict()
-        tag = ", ".join(f"{n}={v}" for n, v in where.items())
-        present = set(table.loc[(table[list(where)] == pd.Series(where)).all(axis=1), "policy"])
-        heur = [
-            p
-            for p in present
-            if PolicySpec.parse(p).name in _RISK_AVERSE
-            and not PolicySpec.parse(p).name.startswith("mcts")
-        ]
-        if "mean" in present and heur:
-            best = max(heur, key=lambda p: _stat(table, p, "CE", **where))
-            m_ce, b_ce = _stat(table, "mean", "CE", **where), _stat(table, best, "CE", **where)
-            m_p1, b_p1 = _stat(table, "mean", "P1", **where), _stat(table, best, "P1", **where)
-            claim(
-                f"[{tag}] a risk-averse heuristic beats Mean on CE and P1",
-                f"{PolicySpec.parse(best).label}: CE {b_ce:.2f}, P1 {b_p1:.2f}; "
-                f"Mean: CE {m_ce:.2f}, P1 {m_p1:.2f}",
-                b_ce > m_ce and b_p1 > m_p1,
-            )
-        else:
-            claim(f"[{tag}] a risk-averse heuristic beats Mean on CE and P1", "", None)
-        if "mean" in present and "mean:explore" in present:
-            a, b = _stat(table, "mean:explore", "CE", **where), _stat(table, "mean", "CE", **where)
-            claim(
-                f"[{tag}] exploration raises Mean's CE",
-                f"Mean expl CE {a:.2f}; Mean {b:.2f}",
-                a > b,
-            )
-        belief, blackbox = _named(present, "mcts-belief"), _named(present, "mcts-blackbox")
-        if belief is not None and blackbox is not None:
-            a = _stat(table, belief, "CE", **where)
-            b = _stat(table, blackbox, "CE", **where)
-            claim(
-                f"[{tag}] the deployable MCTS (belief sampling) reaches within 1 of the "
-                "true-observation MCTS on CE",
-                f"mcts-belief CE {a:.2f}; mcts-blackbox CE {b:.2f}",
-                b - a <= 1.0,
-            )
-        if heur and blackbox is not None:
-            best = max(
-                heur + (["mean"] if "mean" in present else []),
-                key=lambda p: _stat(table, p, "CE", **where),
-            )
-            a, b = _stat(table, best, "CE", **where), _stat(table, blackbox, "CE", **where)
-            claim(
-                f"[{tag}] the best one-step heuristic stays within 1 of MCTS Blackbox on CE",
-                f"{PolicySpec.parse(best).label} CE {a:.2f}; MCTS Blackbox CE {b:.2f}",
-                b - a <= 1.0,
-            )
-    bound = bool((episodes["landing_value"] <= episodes["oracle_value"] + 1e-9).all())
-    claim(
-        "every landing value is at most the grid's oracle-exact value",
-        f"{len(episodes)} episodes",
-        bound,
-    )
-    return claims
-
-
 def physical_product(
     episodes: pd.DataFrame,
     out_dir: str | Path,
     params: Params,
     terrain_params: Mapping[str, Any] | None = None,
-) -> tuple[str, list[dict[str, str]]]:
-    """Product (h) from stored rows (module docstring).
+) -> str:
+    """The tables, figure and refinement statistics of product (h) from stored rows (module
+    docstring); its claims are :mod:`touchdown.experiments.report.physical`'s.
 
     Args:
         episodes: Episode rows; those with ``terrain`` other than ``smooth`` are used.
@@ -298,18 +212,17 @@ def physical_product(
             ``[study.terrain_params]``).
 
     Returns:
-        The Markdown section and the claim dicts (``claim``, ``numbers here``, ``verdict``).
+        The Markdown section.
 
     """
     out_dir = Path(out_dir)
     if "terrain" not in episodes:
-        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n", []
+        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n"
     rows = episodes[episodes["terrain"] != "smooth"]
     if rows.empty:
-        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n", []
+        return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n"
     table = physical_table(rows, params.beta)
     refinement, pooled = refinement_statistics(rows, params, terrain_params)
-    claims = _claims(table, rows)
     acf = refinement[[f"acf_{lag}" for lag in LAGS]].mean()
     white = 2.0 / np.sqrt(2 * params.rows * params.cols)
     summary = pd.DataFrame(
@@ -345,9 +258,5 @@ def physical_product(
         f"White Gaussian noise has skewness 0, excess kurtosis 0, autocorrelation 0 at every "
         f"lag (±{white:.3f} at two standard errors on one {params.rows}x{params.cols} grid).",
         "",
-        "### Claims on physical terrain",
-        "",
-        pd.DataFrame(claims).to_markdown(index=False) if claims else "(none)",
-        "",
     ]
-    return "\n".join(text), claims
+    return "\n".join(text)

@@ -26,6 +26,7 @@ from touchdown.experiments.report import (
     compute,
     gap,
     heatmap,
+    physical,
     primary,
     sensing,
     studies,
@@ -60,7 +61,7 @@ PRODUCTS: list[tuple[str, Product]] = [
     ("e", heatmap.heatmap_product),
 ]
 #: Products after (f) and (g), e.g. ``("h", physical_product)``; see :func:`register_product`.
-EXTRA_PRODUCTS: list[tuple[str, Product]] = []
+EXTRA_PRODUCTS: list[tuple[str, Product]] = [("h", physical.physical_product)]
 
 
 def register_product(name: str, product: Product) -> None:

@@ -1,4 +1,4 @@
-"""Per-decision time of the five UCT baselines (SPEC §6, §7), JIT and CLI cold-start costs, and
+"""Per-decision time of the five UCT baselines (model §6, §7), JIT and CLI cold-start costs, and
 a side-by-side with pomdp-py's POUCT on the same oracle problem.
 
 Run: ``.venv/bin/python benchmarks/mcts_time.py [--episodes 20] [--pomdp-decisions 10]

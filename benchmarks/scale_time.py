@@ -5,7 +5,7 @@
 - 1000 x 1000, z0 = 300: the wall time of one episode of every heuristic policy through
   ``run_episode`` and on the batched engine, and the ``mcts-mean`` decision (mean).
 
-Other parameters are the defaults of SPEC §1-§5 (z_upd = 20, k = 15, sigma_noise = 5).
+Other parameters are the defaults of model §1-§5 (z_upd = 20, k = 15, sigma_noise = 5).
 Decision times exclude kernel loading (reported by ``load_seconds``, done at policy
 construction). Run: ``.venv/bin/python benchmarks/scale_time.py [--only 200|1000]``.
 """

@@ -1,7 +1,7 @@
-"""Per-decision compute time (the paper's compute-time table, SPEC §7/§8 product (b)).
+"""Per-decision compute time (the paper's compute-time table, model §7/§8 product (b)).
 
 Runs each heuristic policy on the same ``--episodes`` default-parameter grids (seed 0) in this
-single process, under each sensor model of ``--sensors`` (SPEC §10), and prints the mean and
+single process, under each sensor model of ``--sensors`` (model §10), and prints the mean and
 median wall time of a decision alone (sensing and motion excluded), in milliseconds, and the
 ratio of each sensor's median to the first sensor's. Run:
 ``.venv/bin/python benchmarks/step_time.py``.

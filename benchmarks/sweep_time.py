@@ -26,7 +26,7 @@ from touchdown.policies import HEURISTIC_POLICIES, PolicySpec
 
 
 def heuristics_experiment(grids: int) -> Experiment:
-    """The 8 heuristics over every regime of SPEC §8."""
+    """The 8 heuristics over every regime of model §8."""
     study = Study(
         name="heuristics",
         seed=0,

@@ -1,4 +1,4 @@
-"""A custom cell score in a few lines (SPEC §4): register it, then use it as a policy name.
+"""A custom cell score in a few lines (model §4): register it, then use it as a policy name.
 
 Run: python examples/custom_score.py
 """

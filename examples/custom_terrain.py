@@ -1,4 +1,4 @@
-"""A custom terrain generator (SPEC §2): one function registered by name.
+"""A custom terrain generator (model §2): one function registered by name.
 
 Run: python examples/custom_terrain.py
 """
@@ -20,7 +20,7 @@ def ridges(rng, params):
 
 
 params = touchdown.Params(rows=24, cols=24, z0=20, z_upd=15)
-# Grid g of seed s draws from the stream of SPEC §2: prior first (ours), then the refinement.
+# Grid g of seed s draws from the stream of model §2: prior first (ours), then the refinement.
 terrain = touchdown.make_terrain(params, seed=1, grid=0, prior="ridges")
 again = touchdown.make_terrain(params, seed=1, grid=0, prior="ridges")
 assert np.array_equal(terrain.prior, again.prior)  # common random numbers: same grid each time

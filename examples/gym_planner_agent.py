@@ -1,6 +1,6 @@
 """Touchdown planners as Gymnasium agents, evaluated on the same grids as a random agent.
 
-Each observation is the belief after sensing (SPEC §3), so touchdown.env.PolicyAgent runs
+Each observation is the belief after sensing (model §3), so touchdown.env.PolicyAgent runs
 any registered policy on it exactly as the native runner would. At touchdown the info says
 how far the landing fell short of the perfect-information optimum (``regret``).
 
@@ -46,6 +46,6 @@ for name in ("random", "mean", "cvar:explore:alpha=0.25", "oracle-exact"):
     s = touchdown.summarize(results[name], beta=0.5, n_boot=200)
     print(f"{name:<24} {s.mean:8.3f} {s.p1:8.3f} {s.ce:8.3f}")
 
-# The exact oracle is an upper bound on every policy, grid by grid (SPEC §6).
+# The exact oracle is an upper bound on every policy, grid by grid (model §6).
 for name, values in results.items():
     assert np.all(np.array(values) <= np.array(results["oracle-exact"]) + 1e-12), name

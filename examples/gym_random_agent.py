@@ -1,6 +1,6 @@
 """A random agent in the Gymnasium environment touchdown/SiteSelection-v0.
 
-The return of an episode is its landing value v (SPEC §1): −c_move per lateral action and
+The return of an episode is its landing value v (model §1): −c_move per lateral action and
 the true value of the landing cell at touchdown.
 
 Run: python examples/gym_random_agent.py

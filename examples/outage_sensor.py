@@ -1,4 +1,4 @@
-"""A custom sensor model in one class (SPEC §10): the gaussian sensor with per-cell outages.
+"""A custom sensor model in one class (model §10): the gaussian sensor with per-cell outages.
 
 Each look misses a footprint cell with probability ``OUTAGE`` (a dropped pixel, a shadow):
 that cell keeps its belief. The outages are part of the world, drawn from the grid's own

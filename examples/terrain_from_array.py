@@ -1,4 +1,4 @@
-"""A terrain from your own arrays: touchdown.Terrain(prior=..., refinement=...) (SPEC §2).
+"""A terrain from your own arrays: touchdown.Terrain(prior=..., refinement=...) (model §2).
 
 Run: python examples/terrain_from_array.py
 """

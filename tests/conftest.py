@@ -1,4 +1,4 @@
-"""Shared helpers: plain-loop reference implementations of SPEC §1, §3 and §5.
+"""Shared helpers: plain-loop reference implementations of model §1, §3 and §5.
 
 They are written from SPEC alone, one cell at a time, so that the vectorised code in the
 package is checked against something independent of it.
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 SPEC_ACTIONS = ("up", "down", "left", "right", "none")
-#: The score names of SPEC §4's table.
+#: The score names of model §4's table.
 SPEC_SCORES = (
     "mean",
     "entropic-cell",
@@ -27,7 +27,7 @@ SPEC_DELTAS = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
 
 
 def brute_move(cell, action, shape):
-    """T(s, a) of SPEC §1: one cell in the action's direction, saturated at the edge."""
+    """T(s, a) of model §1: one cell in the action's direction, saturated at the edge."""
     di, dj = SPEC_DELTAS[action]
     i = min(max(cell[0] + di, 0), shape[0] - 1)
     j = min(max(cell[1] + dj, 0), shape[1] - 1)
@@ -35,8 +35,8 @@ def brute_move(cell, action, shape):
 
 
 def brute_step_toward(cell, target, shape):
-    """SPEC §5: the action with the smallest squared distance; `none` wins every tie it is
-    part of, other ties go to the first action in SPEC order.
+    """model §5: the action with the smallest squared distance; `none` wins every tie it is
+    part of, other ties go to the first action in the action order of §1.
     """
     d2 = []
     for a in range(5):
@@ -48,7 +48,7 @@ def brute_step_toward(cell, target, shape):
 
 
 def brute_schedule(z, z_upd, k):
-    """w(z) of SPEC §3, written out."""
+    """w(z) of model §3, written out."""
     if z > z_upd:
         return 0.0
     if k == 0:
@@ -57,7 +57,7 @@ def brute_schedule(z, z_upd, k):
 
 
 def brute_footprint(cell, z, theta, shape):
-    """F(cell, z) of SPEC §3 as a mask: Euclidean distance <= z·tan(θ) + 1e-9."""
+    """F(cell, z) of model §3 as a mask: Euclidean distance <= z·tan(θ) + 1e-9."""
     r = z * math.tan(theta)
     mask = np.zeros(shape, dtype=bool)
     for i in range(shape[0]):

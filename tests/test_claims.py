@@ -1,5 +1,5 @@
 """Every verdict rule of the claims table, three ways: rows built so the claim holds, so it
-fails, and with its rows missing (SPEC §8; issue 9 items 5 and 7).
+fails, and with its rows missing (model §8; issue 9 items 5 and 7).
 
 Rows are built as landing value = base(grid) + offset(regime, policy), so every paired
 difference is exactly the difference of offsets and every interval is that number.

@@ -1,4 +1,4 @@
-"""The command-line contract of SPEC §9, in-process and through the installed script."""
+"""The command-line contract of model §9, in-process and through the installed script."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The sensing options of the command line (SPEC §9–§11): JSON fields and one-line refusals."""
+"""The sensing options of the command line (model §9–§11): JSON fields and one-line refusals."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ from touchdown.cli import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "docs" / "model.md"
-#: "§3", "SPEC §3", "model §3", and ranges "§1–§5", "§1-§3" (both ends and what lies between).
+#: "§3", "model §3", "model §3", and ranges "§1–§5", "§1-§3" (both ends and what lies between).
 CITATION = re.compile(r"§(\d+)(?:\s*[–-]\s*§?(\d+))?")
 LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
 
@@ -75,7 +75,7 @@ def test_every_citation_resolves_in_docs_model():
 
 
 def test_citation_forms():
-    assert _cited("SPEC §3 and model §10; §1–§5 and §2-§4") == {1, 2, 3, 4, 5, 10}
+    assert _cited("model §3 and model §10; §1–§5 and §2-§4") == {1, 2, 3, 4, 5, 10}
 
 
 def test_help_texts_are_read():

@@ -1,4 +1,4 @@
-"""Studies under several sensor models (SPEC §10): rows, shards, calibration, resume."""
+"""Studies under several sensor models (model §10): rows, shards, calibration, resume."""
 
 from __future__ import annotations
 

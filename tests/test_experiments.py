@@ -1,4 +1,4 @@
-"""Experiment files, the runner's executors, kill-and-resume, and reports (SPEC §8)."""
+"""Experiment files, the runner's executors, kill-and-resume, and reports (model §8)."""
 
 from __future__ import annotations
 

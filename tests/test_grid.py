@@ -1,4 +1,4 @@
-"""Grid geometry and motion of SPEC §1 and §5 against plain-loop references."""
+"""Grid geometry and motion of model §1 and §5 against plain-loop references."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def test_step_toward_ties_go_to_the_first_action():
 
 def test_none_wins_every_tie_it_is_part_of():
     # On the target at an edge a saturated move stays put and ties 'none' at distance 0:
-    # SPEC §5 gives the tie to 'none', so the lander holds without paying c_move.
+    # model §5 gives the tie to 'none', so the lander holds without paying c_move.
     shape = (4, 5)
     for cell in [(0, 2), (3, 2), (2, 0), (1, 4), (0, 0), (3, 4), (1, 2)]:
         assert step_toward(cell, cell, shape) == NONE, cell

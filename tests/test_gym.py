@@ -172,7 +172,7 @@ def test_flat_observation_wrapper():
 
 def test_gaussian_sensor_observation_is_the_posterior():
     """With sensor="gaussian" every observation is the Kalman posterior the native runner's
-    policy acts on (SPEC §10)."""
+    policy acts on (model §10)."""
     params = PARAMS.with_(sensor="gaussian")
     terrain = make_terrain(params, seed=1, grid=2)
     seen = []

@@ -1,4 +1,4 @@
-"""The UCT baselines of SPEC §6: compiled search against the plain reference, and invariants."""
+"""The UCT baselines of model §6: compiled search against the plain reference, and invariants."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""mcts-belief (SPEC §11), mcts-blackbox under the gaussian sensor, and decode."""
+"""mcts-belief (model §11), mcts-blackbox under the gaussian sensor, and decode."""
 
 from __future__ import annotations
 

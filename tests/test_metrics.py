@@ -1,4 +1,4 @@
-"""Metrics over landing values (SPEC §7)."""
+"""Metrics over landing values (model §7)."""
 
 from __future__ import annotations
 

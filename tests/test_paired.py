@@ -1,4 +1,4 @@
-"""Paired comparisons on the same grids (SPEC §7, §8): coverage, ties, pairing."""
+"""Paired comparisons on the same grids (model §7, §8): coverage, ties, pairing."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""One-step planners of SPEC §5 and oracle-exact of SPEC §6 against plain-loop references,
+"""One-step planners of model §5 and oracle-exact of model §6 against plain-loop references,
 and the harness every registered policy passes.
 """
 
@@ -37,7 +37,7 @@ def random_belief(rng, shape, sigma_noise, ties=False):
 
 
 def brute_score(name, belief, cell, z, params, brute):
-    """ρ(c) for every c, by the SPEC §4 formulas, one cell at a time."""
+    """ρ(c) for every c, by the model §4 formulas, one cell at a time."""
     shape = belief.mu.shape
     cells = list(itertools.product(range(shape[0]), range(shape[1])))
     reach = [c for c in cells if brute.l1(cell, c) <= z]
@@ -66,7 +66,7 @@ def brute_score(name, belief, cell, z, params, brute):
 
 
 def brute_gain(belief, cell, z, params, brute):
-    """G_t(a) of SPEC §5, one action and one cell at a time."""
+    """G_t(a) of model §5, one action and one cell at a time."""
     shape = belief.mu.shape
     s_new = params.sigma_noise * (1 - brute.schedule(z - 1, params.z_upd, params.k))
     gains = []
@@ -291,7 +291,7 @@ def test_greedy_on_a_hand_made_terrain():
 
 
 def test_greedy_on_an_edge_target_holds():
-    # SPEC §5: on a target at the right edge the saturated 'right' ties 'none' at distance 0
+    # model §5: on a target at the right edge the saturated 'right' ties 'none' at distance 0
     # and 'none' wins the tie, so greedy walks there once and then holds for free.
     prior = np.zeros((5, 5))
     prior[2, 4] = 5.0

@@ -1,7 +1,7 @@
 """Stored reference episodes replayed exactly (a regression contract).
 
 ``data/reference_episodes.json`` was written by ``data/make_reference_episodes.py``, which
-checks every episode against a plain-loop simulator of SPEC §1–§6 before storing it. A
+checks every episode against a plain-loop simulator of model §1–§6 before storing it. A
 change here means the model, a planner or the terrain generator changed behaviour.
 """
 

@@ -1,4 +1,4 @@
-"""The report of any experiment, the results API and the README headline (SPEC §8; issue 9,
+"""The report of any experiment, the results API and the README headline (model §8; issue 9,
 issue 11).
 """
 

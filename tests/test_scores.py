@@ -1,4 +1,4 @@
-"""Closed-form cell scores of SPEC §4 against Monte Carlo samples and numeric optimisation."""
+"""Closed-form cell scores of model §4 against Monte Carlo samples and numeric optimisation."""
 
 from __future__ import annotations
 

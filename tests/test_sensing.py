@@ -1,4 +1,4 @@
-"""Altitude-limited sensing and the belief update of SPEC §3."""
+"""Altitude-limited sensing and the belief update of model §3."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Sensor models of SPEC §10: the designed update unchanged, the gaussian posterior exact."""
+"""Sensor models of model §10: the designed update unchanged, the gaussian posterior exact."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from touchdown.terrain import Terrain
 
 
 def spec_variance(z, sigma_noise, z_upd, k):
-    """s(z)² of SPEC §10, written from the text: 1/(π(z) − π(z+1)), inf where equal."""
+    """s(z)² of model §10, written from the text: 1/(π(z) − π(z+1)), inf where equal."""
 
     def pi(zz):
         w = schedule(zz, z_upd, k)

@@ -1,4 +1,4 @@
-"""The episode runner of SPEC §1 and §3: decisions, altitude, costs, landing value."""
+"""The episode runner of model §1 and §3: decisions, altitude, costs, landing value."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Terrain generation, seeding and the terrain file of SPEC §2."""
+"""Terrain generation, seeding and the terrain file of model §2."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def test_grids_and_seeds_differ():
 
 @pytest.mark.parametrize(("seed", "grid"), [(0, 0), (7, 5), (123, 999)])
 def test_terrain_follows_the_seeding_rule(seed, grid):
-    # SPEC §2 written out: SeedSequence(s, spawn_key=(g,)), prior first, then refinement.
+    # model §2 written out: SeedSequence(s, spawn_key=(g,)), prior first, then refinement.
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(grid,)))
     field = ndimage.gaussian_filter(rng.standard_normal(PARAMS.shape), sigma=4.0, mode="reflect")
     prior = -10 + 20 * (field - field.min()) / (field.max() - field.min())

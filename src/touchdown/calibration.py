@@ -1,4 +1,4 @@
-"""Calibration of a belief: how often the truth lies in its central 90 % interval (SPEC §10).
+"""Calibration of a belief: how often the truth lies in its central 90 % interval (model §10).
 
 A :class:`CoverageTally` watches an episode (``run_episode(..., observe=tally)``): after every
 look it counts, per altitude band, the footprint cells that are partly known

@@ -1,4 +1,4 @@
-"""``decode``: the schedule-inversion diagnostic of SPEC §11 (not a proposal).
+"""``decode``: the schedule-inversion diagnostic of model §11 (not a proposal).
 
 Under the designed sensor (§3) a cell seen with w > 0 holds μ = prior + w·refinement and
 σ = σ_noise·(1 − w), so w = 1 − σ/σ_noise and Y = prior + (μ − prior)/w are recovered exactly.

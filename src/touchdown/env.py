@@ -1,4 +1,4 @@
-"""Gymnasium environment ``touchdown/SiteSelection-v0``: one descent as an episode (SPEC §1–§3).
+"""Gymnasium environment ``touchdown/SiteSelection-v0``: one descent as an episode (model §1–§3).
 
 The environment is a thin wrapper over the model the native runner
 (:func:`touchdown.simulate.run_episode`) uses, step for step:
@@ -60,7 +60,7 @@ UNKNOWN = -1
 
 
 class SiteSelectionEnv(gym.Env[Observation, np.int64]):
-    """The landing-site selection descent as a Gymnasium environment (SPEC §1–§3).
+    """The landing-site selection descent as a Gymnasium environment (model §1–§3).
 
     Keyword arguments are the fields of :class:`touchdown.params.Params` (e.g. ``rows=20,
     k=4.0``), plus ``prior`` and ``refinement``, the names of the registered terrain
@@ -69,7 +69,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
     given) used instead of them.
 
     Spaces:
-        action: ``Discrete(5)`` in SPEC order: up, down, left, right, none (§1).
+        action: ``Discrete(5)`` in the action order of §1: up, down, left, right, none (§1).
         observation: ``Dict`` with ``mu`` and ``sigma`` (float64 ``[rows, cols]``, the belief
             of §3 after sensing at the current cell and altitude), ``position`` (the cell
             (i, j), ``MultiDiscrete([rows, cols])``) and ``altitude`` (``Discrete(z0 + 1)``).

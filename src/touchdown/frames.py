@@ -1,6 +1,6 @@
 """Fast RGB frames of one decision, drawn with numpy and PIL (the environment's ``render``).
 
-Three panels side by side: the belief mean μ, the ambiguity σ (SPEC §3) and the true map Y
+Three panels side by side: the belief mean μ, the ambiguity σ (model §3) and the true map Y
 (grey until touchdown). On μ and σ: the sensor footprint circle r(z) = z·tan θ (§3), the
 reachable diamond L1 ≤ z (§5), the path so far, the start (square) and the lander (disc).
 At touchdown the true map shows the landing cell (white cross) and the ``oracle-exact`` site

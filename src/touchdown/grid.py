@@ -1,4 +1,4 @@
-"""Grid geometry and motion (SPEC §1, §3 footprint, §5 reachable set and step-toward).
+"""Grid geometry and motion (model §1, §3 footprint, §5 reachable set and step-toward).
 
 Everything here is a function of the grid shape only. Per-position arrays (L1 distances,
 step-toward tables) are computed by broadcasting once and cached, so a planner's decision is
@@ -13,14 +13,14 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
-#: Action names in the fixed order of SPEC §1 (also the tie-break order).
+#: Action names in the fixed order of model §1 (also the tie-break order).
 ACTIONS: tuple[str, ...] = ("up", "down", "left", "right", "none")
 UP, DOWN, LEFT, RIGHT, NONE = range(5)
 #: Row and column displacement of each action, in ACTIONS order.
 ACTION_DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
 ACTION_DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 
-#: Tolerance of the footprint comparison ``dist <= r + 1e-9`` (SPEC §3).
+#: Tolerance of the footprint comparison ``dist <= r + 1e-9`` (model §3).
 FOOTPRINT_EPS = 1e-9
 
 
@@ -142,8 +142,8 @@ def step_toward_table(cell: tuple[int, int], shape: tuple[int, int]) -> NDArray[
 
     Nearest is by squared Euclidean distance. Ties: ``none`` wins every tie it is part of
     (so on its target the lander holds instead of paying c_move for a saturated move into
-    the edge); other ties go to the first action in SPEC order (``argmin`` returns the first
-    minimum). Saturated moves are included as they are.
+    the edge); other ties go to the first action in the action order of §1 (``argmin``
+    returns the first minimum). Saturated moves are included as they are.
     """
     ii = np.arange(shape[0], dtype=np.int64)
     jj = np.arange(shape[1], dtype=np.int64)

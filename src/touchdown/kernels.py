@@ -11,12 +11,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: Action displacements in SPEC §1 order: up, down, left, right, none.
+#: Action displacements in model §1 order: up, down, left, right, none.
 DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
 DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)
 NONE = 4
 
-#: Compiled score kinds (SPEC §4): ``mean``; ``cvar`` and ``evar`` (μ − k·σ); the entropic
+#: Compiled score kinds (model §4): ``mean``; ``cvar`` and ``evar`` (μ − k·σ); the entropic
 #: family μ − (β/2)·σ_ref·σ with σ_ref the cell's own σ or the max / mean / min over R_t.
 KIND_MEAN, KIND_LINEAR, KIND_ENTROPIC_CELL = 0, 1, 2
 KIND_ENTROPIC_MAX, KIND_ENTROPIC_MEAN, KIND_ENTROPIC_MIN = 3, 4, 5

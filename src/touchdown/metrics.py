@@ -1,4 +1,4 @@
-"""Metrics over a set of landing values (SPEC §7)."""
+"""Metrics over a set of landing values (model §7)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Paired comparisons of policies run on the same grids (SPEC §7, §8).
+"""Paired comparisons of policies run on the same grids (model §7, §8).
 
 Two policies run on the same grids (same terrain, same observation noise) give two aligned
 vectors of landing values, and what a claim cares about is the difference of a metric
@@ -6,7 +6,7 @@ between them. Resampling *grids* (the same bootstrap index for both vectors) kee
 pairing, so the interval of the difference is as narrow as the correlation between the two
 policies allows — far narrower than two independent intervals when they often land alike.
 
-Everything here is numpy only. The metrics are those of SPEC §7: the mean, the first
+Everything here is numpy only. The metrics are those of model §7: the mean, the first
 percentile P1 (linear interpolation) and the certainty equivalent
 CE_β = −(1/β)·log((1/N)·Σ e^(−β v)).
 
@@ -131,7 +131,7 @@ def bootstrap_metric(
     Args:
         values: ``[n_grids, m]`` landing values, rows aligned by grid.
         name: ``mean``, ``p1`` or ``ce``.
-        beta: β of the CE (the metric's β, SPEC §7).
+        beta: β of the CE (the metric's β, model §7).
         n_boot: Number of resamples.
         seed: Seed of the resampling (the same seed gives the same resamples for every
             metric and every set of columns of the same length).

@@ -1,4 +1,4 @@
-"""Problem parameters: one frozen dataclass holding the defaults of SPEC §1–§5."""
+"""Problem parameters: one frozen dataclass holding the defaults of model §1–§5."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 
 from touchdown.errors import TouchdownError
 
-#: λ_explore chosen by the SPEC §8 tuning protocol: the highest CE averaged over the four
+#: λ_explore chosen by the model §8 tuning protocol: the highest CE averaged over the four
 #: exploratory policies and the regimes (k, σ_noise) ∈ {4, 15} × {2, 5}, on 500 tuning grids
 #: of base seed 1 (evaluation uses seed 0). The sweep is the "Tuning of λ_explore" section of
 #: ``docs/results/REPORT.md`` (study ``lambda-sweep`` of the ``paper`` preset).
@@ -34,7 +34,7 @@ _FLOAT_FIELDS = (
 
 @dataclass(frozen=True)
 class Params:
-    """Every number of the descent, sensing and scoring model (SPEC §1–§5).
+    """Every number of the descent, sensing and scoring model (model §1–§5).
 
     Attributes:
         rows: Grid rows n_r (cells).

@@ -1,4 +1,4 @@
-"""One-step planners of SPEC §5 (greedy, exploratory) and the exact oracle of SPEC §6.
+"""One-step planners of model §5 (greedy, exploratory) and the exact oracle of model §6.
 
 A policy is a small object built once per episode; ``act(belief, cell, z)`` returns the index
 of an action in :data:`touchdown.grid.ACTIONS` and leaves the chosen target (a row-major flat

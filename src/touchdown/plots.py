@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-#: Policies that know more than the lander can (SPEC §6): drawn apart as references.
+#: Policies that know more than the lander can (model §6): drawn apart as references.
 REFERENCE_POLICIES = ("mcts-oracle", "mcts-blackbox", "oracle-exact")
 
 
@@ -27,7 +27,7 @@ def primary_figure(
     fmt: str | None = None,
     beta: float | None = None,
 ) -> None:
-    """Mean, P1 and CE per policy with 95 % bootstrap intervals (SPEC §8 product (a)).
+    """Mean, P1 and CE per policy with 95 % bootstrap intervals (model §8 product (a)).
 
     ``table`` is a :func:`touchdown.sweep.summary_table`. Written as PNG (and PDF when
     ``path`` ends in .pdf); ``beta``, the metric's β, goes in the CE panel's title.

@@ -1,4 +1,4 @@
-"""Policy names (SPEC §4, §6), policy specs and the one name → builder registry.
+"""Policy names (model §4, §6), policy specs and the one name → builder registry.
 
 A :class:`PolicySpec` names a policy and fixes its settings; ``build_policy(spec, params,
 terrain)`` makes the per-episode policy object. Specs have a compact text form used by the
@@ -36,7 +36,7 @@ class PolicySpec:
         lambda_explore: λ_explore of an exploratory planner; ``None`` means the problem's.
         policy_seed: Seed of the policy's own random stream (``mcts-belief``, and
             ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
-        beta: β of the planner's score (the entropic scores of SPEC §4), separate from the
+        beta: β of the planner's score (the entropic scores of model §4), separate from the
             metric's β of §7 that the report uses; ``None`` means the problem's ``beta``.
 
     """
@@ -185,7 +185,7 @@ def _mcts(spec: PolicySpec) -> bool:
 #: Each optional setting of a spec: when it applies, and the words that say so. A setting
 #: given to a policy it does not apply to is refused with the same one line for every setting.
 _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
-    "explore": (lambda s: s.name in SCORES, "one-step planners: the score names of SPEC §4"),
+    "explore": (lambda s: s.name in SCORES, "one-step planners: the score names of model §4"),
     "alpha": (
         _alpha_applies,
         "cvar, evar, mcts-cvar, and mcts-blackbox/mcts-belief with score=cvar or evar",
@@ -195,7 +195,7 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
     "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
-    "beta": (lambda s: s.name in SCORES, "one-step planners on a score (SPEC §4)"),
+    "beta": (lambda s: s.name in SCORES, "one-step planners on a score (model §4)"),
 }
 
 
@@ -304,7 +304,7 @@ register_policy(
     "decode", lambda spec, params, terrain: DecodePlanner(params, terrain), sensors=("designed",)
 )
 
-#: The eight heuristic policies of the paper's figures (SPEC §8), α as the paper used them.
+#: The eight heuristic policies of the paper's figures (model §8), α as the paper used them.
 HEURISTIC_POLICIES: tuple[str, ...] = (
     "mean",
     "mean:explore",
@@ -316,7 +316,7 @@ HEURISTIC_POLICIES: tuple[str, ...] = (
     "cvar:explore:alpha=0.25",
 )
 
-# The UCT baselines of SPEC §6 (touchdown.mcts imports the model, never this module's users).
+# The UCT baselines of model §6 (touchdown.mcts imports the model, never this module's users).
 # Their names are registered here; the compiled search (and numba) is imported when the
 # first one is built.
 from touchdown.mcts.settings import VARIANTS as _MCTS_VARIANTS  # noqa: E402
@@ -332,7 +332,7 @@ def _build_mcts(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 for _variant in _MCTS_VARIANTS:
     register_policy(f"mcts-{_variant}", _build_mcts)
 
-#: The five MCTS policies of the paper's figures (SPEC §6, §8).
+#: The five MCTS policies of the paper's figures (model §6, §8).
 MCTS_POLICIES: tuple[str, ...] = (
     "mcts-mean",
     "mcts-cvar:alpha=0.8",
@@ -340,7 +340,7 @@ MCTS_POLICIES: tuple[str, ...] = (
     "mcts-oracle",
     "mcts-blackbox",
 )
-#: The paper's 13 policies in its figure order, then the exact oracle (SPEC §8).
+#: The paper's 13 policies in its figure order, then the exact oracle (model §8).
 PAPER_POLICIES: tuple[str, ...] = (*HEURISTIC_POLICIES, *MCTS_POLICIES, "oracle-exact")
 
 #: Names that stand for a list of policies wherever a list of policies is read

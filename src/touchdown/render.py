@@ -1,7 +1,7 @@
 """Pictures of one descent: belief maps, footprint, reachable set, path and the final reveal.
 
 Everything is drawn from an episode record of :func:`touchdown.simulate.run_episode` and the
-beliefs replayed from its path (:func:`replay_beliefs`, SPEC §3: sensing depends only on the
+beliefs replayed from its path (:func:`replay_beliefs`, model §3: sensing depends only on the
 path, so the replay is exactly what the policy saw). Matplotlib figures drawn on the Agg
 canvas directly (no pyplot, so the user's backend is left alone); files are written to a
 temporary name and renamed when complete.

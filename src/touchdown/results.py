@@ -1,4 +1,4 @@
-"""The results API: episode rows as a DataFrame, summaries and paired comparisons (SPEC §7, §8).
+"""The results API: episode rows as a DataFrame, summaries and paired comparisons (model §7, §8).
 
 ``load_results(OUT)`` reads the rows an experiment stored under ``OUT/episodes``; ``compare``
 runs an in-memory study; ``summarize`` turns rows into the §7 table; ``paired`` compares
@@ -11,17 +11,17 @@ column              unit     meaning
 ==================  =======  ==================================================================
 ``study``           —        study name of the experiment file (``compare``: ``"compare"``)
 ``role``            —        ``eval`` (reported) or ``tuning`` (chooses α, λ_explore, β)
-``seed``            —        base seed S of the grids (SPEC §2)
-``k``               —        schedule sharpness k of the regime (SPEC §3)
-``sigma_noise``     value    σ_noise of the regime: scale of the refinement Δ (SPEC §2)
-``sensor``          —        sensor model (SPEC §3, §10): ``designed`` or ``gaussian``
-``terrain``         —        terrain generator: ``smooth`` (SPEC §2) or a DEM generator
-``grid``            —        grid number g within the seed (SPEC §2); same grid for every policy
-``policy``          —        canonical policy spec, e.g. ``cvar:explore:alpha=0.25`` (SPEC §9)
+``seed``            —        base seed S of the grids (model §2)
+``k``               —        schedule sharpness k of the regime (model §3)
+``sigma_noise``     value    σ_noise of the regime: scale of the refinement Δ (model §2)
+``sensor``          —        sensor model (model §3, §10): ``designed`` or ``gaussian``
+``terrain``         —        terrain generator: ``smooth`` (model §2) or a DEM generator
+``grid``            —        grid number g within the seed (model §2); same grid for every policy
+``policy``          —        canonical policy spec, e.g. ``cvar:explore:alpha=0.25`` (model §9)
 ``label``           —        short name in the paper's words, e.g. ``CVaR 0.25 expl``
-``landing_value``   value    Y at the landing cell, prior + refinement (SPEC §2, §7)
-``oracle_value``    value    the grid's ``oracle-exact`` landing value (upper bound, SPEC §6)
-``lateral_moves``   moves    non-``none`` actions taken over the episode (SPEC §1)
+``landing_value``   value    Y at the landing cell, prior + refinement (model §2, §7)
+``oracle_value``    value    the grid's ``oracle-exact`` landing value (upper bound, model §6)
+``lateral_moves``   moves    non-``none`` actions taken over the episode (model §1)
 ``landing_i``       cell     row of the landing cell
 ``landing_j``       cell     column of the landing cell
 ``step_ms_mean``    ms       mean wall time of the episode's decisions
@@ -30,12 +30,12 @@ column              unit     meaning
                              ``decision_times=True``)
 ``policy_order``    —        position of the policy in its study's list (for ordering)
 ``cover_n_b``       pairs    calibration studies only: (look, cell) pairs sensed at altitude
-                             band b = 0 … 3 with 0 < σ < σ_noise (SPEC §10)
+                             band b = 0 … 3 with 0 < σ < σ_noise (model §10)
 ``cover_hit_b``     pairs    of those, how many have |Y − μ| ≤ 1.6448536·σ (central 90 %)
 ==================  =======  ==================================================================
 
 Rows written before a column existed get its default: ``sensor = "designed"``,
-``terrain = "smooth"``. "value" is the unit of the landing value Y (SPEC §2).
+``terrain = "smooth"``. "value" is the unit of the landing value Y (model §2).
 """
 
 from __future__ import annotations
@@ -246,12 +246,12 @@ def compare(
     baseline: str | None = None,
     n_boot: int = N_BOOT,
 ) -> Comparison:
-    """Run ``policies`` on the same grids of one regime, in memory (SPEC §2, §8).
+    """Run ``policies`` on the same grids of one regime, in memory (model §2, §8).
 
     Args:
         policies: Policy specs (text or :class:`~touchdown.PolicySpec`).
         grids: How many grids (0 … N − 1), or which grid numbers.
-        params: The problem (regime, sensor, …); SPEC defaults if omitted.
+        params: The problem (regime, sensor, …); the model defaults if omitted.
         seed: Base seed of the grids.
         baseline: A policy to compare every other one with, paired on grids.
         n_boot: Bootstrap resamples of the paired intervals.

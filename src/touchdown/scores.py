@@ -1,4 +1,4 @@
-"""Closed-form cell scores ρ(μ, σ) of SPEC §4, and the one name → function registry.
+"""Closed-form cell scores ρ(μ, σ) of model §4, and the one name → function registry.
 
 Every score is a pure, vectorised function ``score(mu, sigma, reachable, *, beta, alpha)``
 of whole ``[rows, cols]`` arrays returning a ``[rows, cols]`` array. ``reachable`` is the

@@ -1,4 +1,4 @@
-"""Altitude-limited sensing and the belief (μ, σ) it updates (SPEC §3, §10).
+"""Altitude-limited sensing and the belief (μ, σ) it updates (model §3, §10).
 
 The schedule w(z), the belief and the touchdown reveal live here; what one look does to the
 belief is the sensor model's (:mod:`touchdown.sensors`), chosen by ``Params.sensor``.

@@ -1,4 +1,4 @@
-"""The episode runner: one policy, one terrain, z0 decisions, one landing (SPEC §1, §3)."""
+"""The episode runner: one policy, one terrain, z0 decisions, one landing (model §1, §3)."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ class EpisodeRecord:
         return [ACTIONS[a] for a in self.actions]
 
     def to_json(self) -> dict[str, Any]:
-        """The JSON object of ``touchdown episode --json`` (SPEC §9)."""
+        """The JSON object of ``touchdown episode --json`` (model §9)."""
         return {
             "policy": self.policy,
             "landing_cell": list(self.landing_cell),

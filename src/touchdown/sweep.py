@@ -1,4 +1,4 @@
-"""The one sweep function: every policy on the same grids of one regime (SPEC §2, §8)."""
+"""The one sweep function: every policy on the same grids of one regime (model §2, §8)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ EPISODE_COLUMNS: tuple[str, ...] = (
 )
 
 
-#: Calibration columns of a study that asks for them (SPEC §10, :mod:`touchdown.calibration`).
+#: Calibration columns of a study that asks for them (model §10, :mod:`touchdown.calibration`).
 CALIBRATION_COLUMNS: tuple[str, ...] = tuple(
     f"cover_{kind}_{band}" for kind in ("n", "hit") for band in range(BANDS)
 )
@@ -59,7 +59,7 @@ def episode_rows(
 ) -> list[dict[str, Any]]:
     """Run every policy on grids ``grids`` of base seed ``seed``: one row per episode.
 
-    Grid g is drawn as SPEC §2 says, so it is the same for every policy, run, worker count
+    Grid g is drawn as model §2 says, so it is the same for every policy, run, worker count
     and executor, and so is its observation noise (§10). ``oracle_value`` is the grid's
     ``oracle-exact`` value, for gaps. Rows come grid by grid, policies in ``specs`` order.
 
@@ -74,7 +74,7 @@ def episode_rows(
     episode runs through ``run_episode`` and its row also carries the
     :class:`touchdown.calibration.CoverageTally` of its looks.
 
-    ``terrain`` names the whole-terrain generator (``smooth``, SPEC §2's default, is drawn
+    ``terrain`` names the whole-terrain generator (``smooth``, model §2's default, is drawn
     exactly as before). A generator whose terrains carry their own ``sigma_noise``
     (``lunar``: the refinement's std) sets σ_noise per grid, so each such grid is its own
     block, with its own engine plan; the row records the σ_noise used.

@@ -1,4 +1,4 @@
-"""Terrain: prior μ_init and refinement Δ, their generators and the terrain file (SPEC §2)."""
+"""Terrain: prior μ_init and refinement Δ, their generators and the terrain file (model §2)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ Array = NDArray[np.float64]
 #: A generator draws one (rows, cols) float64 map from ``rng`` for the given parameters.
 Generator = Callable[[np.random.Generator, Params], Array]
 #: A whole-terrain generator draws one :class:`Terrain` from ``rng`` for the parameters, with
-#: generator options as keywords (SPEC §2: one function, registered by name).
+#: generator options as keywords (model §2: one function, registered by name).
 TerrainGenerator = Callable[..., "Terrain"]
 
 PRIOR_GENERATORS: dict[str, Generator] = {}

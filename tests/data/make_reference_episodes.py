@@ -1,6 +1,6 @@
 """Write ``reference_episodes.json``: a few episodes that ``test_reference_episodes`` replays.
 
-Every episode is first re-derived by a plain-loop simulator written from SPEC §1–§5 alone
+Every episode is first re-derived by a plain-loop simulator written from model §1–§5 alone
 (sensing, scores, greedy/exploratory targets, step-toward, landing value, one cell at a time);
 the file is written only if that simulator and ``touchdown.simulate.run_episode`` agree on
 every action and on the landing value. Run from the repository root:
@@ -35,7 +35,7 @@ PARAMS = dict(
     prior_smoothing=2.0,
 )
 SEED = 2024
-# grids 3 and 6 land on the edge and hold there (the `none` tie rule of SPEC §5)
+# grids 3 and 6 land on the edge and hold there (the `none` tie rule of model §5)
 GRIDS = (0, 1, 2, 3, 6)
 POLICIES = (
     "mean",
@@ -57,8 +57,8 @@ def step_toward(c, t, n_r, n_c):
         for a in range(5)
     ]
     if d2[4] == min(d2):
-        return 4  # `none` wins every tie it is part of (SPEC §5)
-    return d2.index(min(d2))  # other ties: first minimum = first action in SPEC order
+        return 4  # `none` wins every tie it is part of (model §5)
+    return d2.index(min(d2))  # other ties: first minimum = first action in the action order of §1
 
 
 def w(z, p):
@@ -75,7 +75,7 @@ def footprint(c, z, p, cells):
 
 
 def plain_episode(spec, terrain, p):
-    """SPEC §1–§6 one cell at a time: (actions, landing value)."""
+    """model §1–§6 one cell at a time: (actions, landing value)."""
     n_r, n_c = p.rows, p.cols
     cells = list(itertools.product(range(n_r), range(n_c)))
     prior, ref = terrain.prior, terrain.refinement

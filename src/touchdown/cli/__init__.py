@@ -1,4 +1,4 @@
-"""The ``touchdown`` command (SPEC §9). Commands live in the modules imported below."""
+"""The ``touchdown`` command (model §9). Commands live in the modules imported below."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``touchdown terrain`` from a DEM: ``--dem FILE.tif`` or ``--generator lunar`` (SPEC §2).
+"""``touchdown terrain`` from a DEM: ``--dem FILE.tif`` or ``--generator lunar`` (model §2).
 
 The options live here so that the ``terrain`` command in :mod:`touchdown.cli.run` only
 gains one decorator and one branch.

@@ -1,4 +1,4 @@
-"""``touchdown run``, ``report`` and ``reproduce`` (SPEC §8)."""
+"""``touchdown run``, ``report`` and ``reproduce`` (model §8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Shared command-line options (SPEC §9): problem options and policy options."""
+"""Shared command-line options (model §9): problem options and policy options."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ PROBLEM_FIELDS: dict[str, str] = {
 
 
 def problem_options(fn: F) -> F:
-    """Add the problem options of §9; unset ones keep the SPEC defaults."""
+    """Add the problem options of §9; unset ones keep the model defaults (docs/model.md)."""
     defaults = Params()
     opts = [
         click.option("--rows", type=click.IntRange(min=1), help=f"Grid rows [{defaults.rows}]."),
@@ -91,7 +91,7 @@ def problem_options(fn: F) -> F:
         ),
         click.option(
             "--sensor",
-            help=f"Sensor model of a look: designed or gaussian (SPEC §10) [{defaults.sensor}].",
+            help=f"Sensor model of a look: designed or gaussian (model §10) [{defaults.sensor}].",
         ),
     ]
     for opt in reversed(opts):

@@ -1,4 +1,4 @@
-"""``touchdown terrain``, ``episode``, ``compare`` and ``policies`` (SPEC §9)."""
+"""``touchdown terrain``, ``episode``, ``compare`` and ``policies`` (model §9)."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 def terrain(
     seed: int | None, grid: int, out: str, prior: str, refinement: str, **kwargs: Any
 ) -> None:
-    """Draw one terrain (SPEC §2), or build one from a DEM, and write it as a terrain file."""
+    """Draw one terrain (model §2), or build one from a DEM, and write it as a terrain file."""
     dem_args = pop_dem(kwargs)
     changes, explicit = pop_problem(kwargs)
     if dem_args.active:
@@ -105,7 +105,7 @@ def terrain(
 @terrain_option
 @policy_options
 @problem_options
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (SPEC §9).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (model §9).")
 def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     """Run one episode of one policy on a terrain file."""
     spec = pop_policy(kwargs)

@@ -35,7 +35,7 @@ from touchdown.simulate import run_episode
 @policy_options
 @problem_options
 def show(terrain_file: str, out: str, fps: float, **kwargs: Any) -> None:
-    """Run one episode on a terrain file and draw it (SPEC §3 belief, §5 targets, §6 oracle).
+    """Run one episode on a terrain file and draw it (model §3 belief, §5 targets, §6 oracle).
 
     Each frame shows the belief mean μ and ambiguity σ the policy acted on, the sensor
     footprint, the reachable set, the chosen target and the path so far; the last frame

@@ -1,7 +1,7 @@
 """Physical terrain from digital elevation models (DEMs): a synthetic lunar surface, its
 hazard assessment (slope and roughness under the lander pad) and the mapping of hazards to
 landing values. The generator that ties them together is the ``lunar`` entry of the terrain
-registry (SPEC §2); a GeoTIFF DEM becomes a terrain the same way. User documentation:
+registry (model §2); a GeoTIFF DEM becomes a terrain the same way. User documentation:
 ``docs/terrain.md``.
 
 The pieces are separate on purpose:

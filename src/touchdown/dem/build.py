@@ -1,4 +1,4 @@
-"""A DEM becomes a terrain (SPEC §2): truth from the DEM, prior from its orbital view.
+"""A DEM becomes a terrain (model §2): truth from the DEM, prior from its orbital view.
 
 Y = value(assess(DEM)) at the lander's resolution; prior = value(assess(orbital view)),
 where the orbital view is the DEM block-averaged to the orbital ground sample distance and

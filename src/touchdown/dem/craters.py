@@ -1,6 +1,6 @@
 """Craters: a power-law cumulative size-frequency distribution and the simple-crater profile.
 
-Cumulative SFD (SPEC §2, ``lunar`` generator): the number of craters of diameter ≥ D per
+Cumulative SFD (model §2, ``lunar`` generator): the number of craters of diameter ≥ D per
 square metre is N(D) = a·D^−b (D in metres). On an area A the number of craters with
 d_min ≤ D < d_max is Poisson with mean A·(N(d_min) − N(d_max)); their diameters follow the
 truncated power law with CDF F(D) = (d_min^−b − D^−b) / (d_min^−b − d_max^−b), drawn by

@@ -1,6 +1,6 @@
-"""The ``lunar`` terrain generator: a synthetic DEM with craters and rocks, assessed (SPEC §2).
+"""The ``lunar`` terrain generator: a synthetic DEM with craters and rocks, assessed (model §2).
 
-Grid g of base seed s draws from SPEC §2's stream ``grid_rng(s, g)``, in this order: the
+Grid g of base seed s draws from model §2's stream ``grid_rng(s, g)``, in this order: the
 fractal base surface, the crater population, the rock population. The DEM covers the grid
 (``rows × cols`` cells of ``cell_m`` metres at ``pixel_m`` metres per pixel: 600 × 600
 pixels by default) and becomes the terrain by :func:`touchdown.dem.build.terrain_from_dem`:

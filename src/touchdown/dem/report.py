@@ -1,9 +1,9 @@
-"""Report product (h): the paper's question on physical (``lunar``) terrain (SPEC §8).
+"""Report product (h): the paper's question on physical (``lunar``) terrain (model §8).
 
 A product is a function from stored episode rows to tables, a figure and claims. This one
 reads the rows of the studies whose ``terrain`` is not ``smooth``: per (k, sensor, policy)
 the §7 metrics; a figure of mean, P1 and CE per policy; how far the refinement of those
-terrains is from SPEC §2's white Gaussian noise (histogram of the standardised refinement
+terrains is from model §2's white Gaussian noise (histogram of the standardised refinement
 against N(0, 1), skewness, excess kurtosis, Kolmogorov–Smirnov distance, and the spatial
 autocorrelation at lags 1…5 cells, where white noise has 0), from terrains regenerated from
 the rows' seeds (cheap: no episode is re-run). The claims re-tested there, with paired
@@ -172,7 +172,7 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
     if pooled.size:
         ax.hist(pooled, bins=80, density=True, color="0.6", label="standardised refinement")
         grid = np.linspace(-5, 5, 400)
-        ax.plot(grid, stats.norm.pdf(grid), "k-", label="N(0, 1) (SPEC §2)")
+        ax.plot(grid, stats.norm.pdf(grid), "k-", label="N(0, 1) (model §2)")
         ax.set_yscale("log")
         ax.set_ylim(1e-4, None)
         ax.set_xlabel("refinement / its std")
@@ -186,7 +186,7 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
             LAGS, acf.mean(axis=0), yerr=acf.std(axis=0), marker="o", capsize=3,
             label="lunar refinement (mean ± sd over terrains)",
         )  # fmt: skip
-        ax.axhline(0, color="k", lw=0.8, label="white noise (SPEC §2)")
+        ax.axhline(0, color="k", lw=0.8, label="white noise (model §2)")
         ax.set_xticks(LAGS)
         ax.set_xlabel("lag (cells)")
         ax.set_ylabel("autocorrelation")
@@ -251,7 +251,7 @@ def physical_product(
         "",
         _save_figure(_figure(table, refinement, pooled), out_dir, "physical"),
         "",
-        "### How far the refinement is from SPEC §2's white Gaussian noise",
+        "### How far the refinement is from model §2's white Gaussian noise",
         "",
         _save_table(summary, out_dir, "physical_refinement"),
         "",

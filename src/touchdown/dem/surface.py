@@ -1,4 +1,4 @@
-"""Fractal base surface by spectral synthesis (SPEC §2, ``lunar`` generator).
+"""Fractal base surface by spectral synthesis (model §2, ``lunar`` generator).
 
 A fractional Brownian surface of Hurst exponent H has a radially symmetric power spectrum
 P(f) ∝ f^−(2H + 2); its amplitude spectrum is therefore f^−(H + 1). White Gaussian noise is

@@ -1,4 +1,4 @@
-"""Landing value from a hazard map: the mapping registry (pluggable like a score, SPEC §4).
+"""Landing value from a hazard map: the mapping registry (pluggable like a score, model §4).
 
 A mapping turns slope (degrees) and roughness (metres) arrays into landing values Y; it is a
 pure vectorised function registered by name. The default ``linear`` mapping is

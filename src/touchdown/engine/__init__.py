@@ -2,7 +2,7 @@
 kernel (:mod:`touchdown.engine.batch`), bit-identical to :func:`touchdown.simulate.run_episode`.
 
 :func:`batch_spec` says whether the engine runs a policy under given parameters (every
-built-in score of SPEC §4, greedy or exploratory; ``decode``; ``oracle-exact``; sensors
+built-in score of model §4, greedy or exploratory; ``decode``; ``oracle-exact``; sensors
 ``designed`` and ``gaussian``); :func:`run_batch` runs it on a list of terrains. Anything
 else — a custom score, a re-registered name, an MCTS policy, another sensor — goes through
 ``run_episode``, which stays the readable reference.

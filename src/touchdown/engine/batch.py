@@ -1,4 +1,4 @@
-"""The batched episode kernel: one closed-form policy over a block of grids (SPEC §1–§6, §10, §11).
+"""The batched episode kernel: one closed-form policy over a block of grids (model §1–§6, §10, §11).
 
 Every episode of the block runs the loop of :func:`touchdown.simulate.run_episode` — at
 z = z0, …, 1 look (§3 / §10), decide (§5), move (§1); then land — with the belief kept in two

@@ -1,4 +1,4 @@
-"""Experiment files (TOML) and the presets shipped with the package (SPEC §8).
+"""Experiment files (TOML) and the presets shipped with the package (model §8).
 
 An experiment is a list of studies. A study runs a set of policies on the same grids of
 every regime (k, σ_noise) it lists::
@@ -9,7 +9,7 @@ every regime (k, σ_noise) it lists::
     k = [4, 15]              # k and sigma_noise here are the default regime lists
     [[study]]
     name = "primary"
-    seed = 0                 # base seed of the grids (SPEC §2)
+    seed = 0                 # base seed of the grids (model §2)
     grids = 200
     sigma_noise = [5.0]      # regimes: every k × every sigma_noise ...
     policies = ["mean", "cvar:explore:alpha=0.25", "mcts-oracle"]
@@ -71,11 +71,11 @@ class Study:
         role: ``eval`` or ``tuning``.
         pairs: An explicit list of (k, σ_noise) regimes (the file's ``regimes``); ``None``
             means the product of ``k`` and ``sigma_noise``.
-        sensors: Sensor models to run every regime under (SPEC §10); ``None`` means the
+        sensors: Sensor models to run every regime under (model §10); ``None`` means the
             experiment's ``sensor`` parameter. A policy that applies only under some sensors
             (``decode``) runs only under those.
         calibration: Add the calibration tallies (``cover_n_*``, ``cover_hit_*``) to the rows.
-        terrain: Whole-terrain generator of its grids (``smooth``: SPEC §2's default;
+        terrain: Whole-terrain generator of its grids (``smooth``: model §2's default;
             ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement).
         terrain_params: The generator's parameters, as sorted (name, value) pairs.
 

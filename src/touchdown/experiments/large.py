@@ -1,4 +1,4 @@
-"""The ``paper-large`` preset, derived from ``paper`` (SPEC §8; issue 9 item 5).
+"""The ``paper-large`` preset, derived from ``paper`` (model §8; issue 9 item 5).
 
 Every study of ``paper`` on the default terrain runs its closed-form heuristics (evaluation and
 tuning studies alike) at :data:`HEURISTIC_GRIDS` grids per regime on the batched engine, and
@@ -7,7 +7,7 @@ its MCTS policies on the paper's grids, at most :data:`MCTS_GRIDS`. A study that
 calibration tallies force every episode through ``run_episode``, so a calibration study keeps
 them only in a ``<name>-calibration`` copy on the paper's grids. Studies on other terrains
 (the lunar DEMs, about 40 ms per episode) keep the paper's grids. Grids 0 … N − 1 of a seed
-are drawn as SPEC §2 says, so the first grids are the ``paper`` preset's.
+are drawn as model §2 says, so the first grids are the ``paper`` preset's.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ HEURISTIC_BLOCK = 1000
 
 
 def is_mcts(policy: str) -> bool:
-    """Whether a policy key names an MCTS policy (SPEC §6)."""
+    """Whether a policy key names an MCTS policy (model §6)."""
     return policy.startswith("mcts-")
 
 

@@ -1,4 +1,4 @@
-"""UCT baselines of SPEC §6: compiled search (``search``), a plain reference (``reference``)
+"""UCT baselines of model §6: compiled search (``search``), a plain reference (``reference``)
 and the policies built on them (``policies``). Imports the model and the scores only.
 
 The compiled parts (and numba) are imported on first use of :class:`MCTSPolicy`,

@@ -1,4 +1,4 @@
-"""The five UCT baselines of SPEC §6 as ordinary policies (``act(belief, cell, z)``)."""
+"""The five UCT baselines of model §6 as ordinary policies (``act(belief, cell, z)``)."""
 
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ _LOADED: set[str] = set()
 
 
 def load_kernels(variant: str) -> None:
-    """Load (or compile) the compiled search ``variant`` uses, once per process (SPEC §7).
+    """Load (or compile) the compiled search ``variant`` uses, once per process (model §7).
 
     numba loads a kernel from its on-disk cache at its first call; doing that here, on a
     3 × 3 problem with the argument types of a real decision, keeps the load out of the

@@ -1,4 +1,4 @@
-"""A plain-Python UCT of SPEC §6: small, readable and slow; the compiled search is tested
+"""A plain-Python UCT of model §6: small, readable and slow; the compiled search is tested
 against it.
 
 Nothing here is optimised: every rollout step re-plans with the §5 greedy planner

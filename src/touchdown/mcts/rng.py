@@ -1,4 +1,4 @@
-"""Counter-based normal draws for the sampling searches (SPEC §11), compiled and plain.
+"""Counter-based normal draws for the sampling searches (model §11), compiled and plain.
 
 ``normal_at(key, it, idx, tag)`` is a standard normal that depends only on its four integers,
 so a search can draw a cell's value lazily, only where an iteration needs it, and the same

@@ -1,4 +1,4 @@
-"""Compiled UCT search over a deterministic descent (SPEC §6), in flat arrays indexed by node id.
+"""Compiled UCT search over a deterministic descent (model §6), in flat arrays indexed by node id.
 
 A node is a (cell, altitude) reached by a sequence of actions from the root; node 0 is the
 root. Per node and action: ``child`` (node id, −1 while untried), ``visits`` N(s, a) and

@@ -1,4 +1,4 @@
-"""The one settings dataclass of the UCT baselines (SPEC §6; the paper's hyperparameter table)."""
+"""The one settings dataclass of the UCT baselines (model §6; the paper's hyperparameter table)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from touchdown.errors import TouchdownError
 from touchdown.scores import SCORES
 
-#: The five MCTS variants of SPEC §6 and the belief-sampling one of §11, by their suffix
+#: The five MCTS variants of model §6 and the belief-sampling one of §11, by their suffix
 #: after ``mcts-``.
 VARIANTS: tuple[str, ...] = ("mean", "cvar", "entropic-max", "oracle", "blackbox", "belief")
 

@@ -1,4 +1,4 @@
-"""Sensor models (SPEC §10): the protocol, the registry and the built-in sensors.
+"""Sensor models (model §10): the protocol, the registry and the built-in sensors.
 
 ``designed`` is the paper's update (§3); ``gaussian`` the noisy measurement with the exact
 Bayesian belief. ``Params.sensor`` names the one an episode uses.

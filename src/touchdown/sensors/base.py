@@ -1,4 +1,4 @@
-"""The sensor-model protocol and its name → class registry (SPEC §10).
+"""The sensor-model protocol and its name → class registry (model §10).
 
 A sensor model is the one place where a look at (i, j, z) changes the belief. It also
 predicts the σ a cell would keep after one look at an altitude, which the exploratory gain of

@@ -1,4 +1,4 @@
-"""``designed``: the paper's update of SPEC §3, unchanged.
+"""``designed``: the paper's update of model §3, unchanged.
 
 A look at altitude z sets σ ← min(σ, σ_noise·(1 − w(z))) and μ ← prior + w(z)·refinement on
 the footprint. The belief is a designed proxy, not a posterior: μ and σ together reveal the

@@ -1,4 +1,4 @@
-"""``gaussian``: noisy looks and the exact Bayesian belief (SPEC §10).
+"""``gaussian``: noisy looks and the exact Bayesian belief (model §10).
 
 Under the default terrain of §2, Y(c) ~ N(prior(c), σ_noise²) independently, so the initial
 belief is the exact prior. The precision schedule π(z) = 1 / (σ_noise²·(1 − w(z))²) fixes the

@@ -1,4 +1,4 @@
-"""``touchdown report OUT``: the products of SPEC §8 from the stored rows only.
+"""``touchdown report OUT``: the products of model §8 from the stored rows only.
 
 Nothing here runs an episode: every number comes from ``OUT/episodes/*.parquet``. Figures go
 to ``OUT/figures`` (PNG and PDF), tables to ``OUT/tables`` (Markdown, CSV, LaTeX), and

@@ -1,4 +1,4 @@
-"""(d) The CVaR α sweep on tuning grids, greedy and exploratory, and its claims (SPEC §8)."""
+"""(d) The CVaR α sweep on tuning grids, greedy and exploratory, and its claims (model §8)."""
 
 from __future__ import annotations
 

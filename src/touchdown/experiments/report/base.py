@@ -1,6 +1,6 @@
 """What every report product shares: the output writer, the stored rows, regimes and order.
 
-A product (SPEC §8) is a function ``product(report, rows)`` of the stored rows only: it adds
+A product (model §8) is a function ``product(report, rows)`` of the stored rows only: it adds
 Markdown sections, tables and figures to ``report`` and returns the claims it declares
 (:class:`~touchdown.experiments.report.claims.ClaimResult`), if any.
 """
@@ -94,7 +94,7 @@ class Rows:
     Attributes:
         out: The experiment folder.
         manifest: ``OUT/experiment.json``.
-        beta: The metric's β (SPEC §7).
+        beta: The metric's β (model §7).
         all: Every row, every sensor and terrain (deduplicated evaluation rows and tuning
             rows), for products that choose their own.
         raw: Every stored row as read, duplicates included (e.g. the calibration copy of a
@@ -181,7 +181,7 @@ def aligned(
     frame: pd.DataFrame, policies: Sequence[str], column: str = "landing_value"
 ) -> np.ndarray:
     """``[n_grids, len(policies)]`` values of ``column`` on the worlds every policy ran
-    (rows aligned by grid, SPEC §2), for paired bootstraps. Empty if a policy is absent.
+    (rows aligned by grid, model §2), for paired bootstraps. Empty if a policy is absent.
     """
     world = [c for c in WORLD if c in frame]
     sub = frame[frame["policy"].isin(list(policies))]
@@ -208,7 +208,7 @@ def ordered(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def metrics(values: np.ndarray, beta: float) -> tuple[float, float, float]:
-    """(mean, P1, CE) of landing values (SPEC §7)."""
+    """(mean, P1, CE) of landing values (model §7)."""
     return float(np.mean(values)), p1(values), float(certainty_equivalent(values, beta))
 
 

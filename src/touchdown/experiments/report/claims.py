@@ -1,4 +1,4 @@
-"""(f) The claims table: every claim a product declares, decided by paired intervals (SPEC §8).
+"""(f) The claims table: every claim a product declares, decided by paired intervals (model §8).
 
 A claim compares two policies (or groups of them) on the same grids. Its evidence is one or
 more paired differences, each with a paired-bootstrap 95 % interval (grids resampled,
@@ -122,8 +122,8 @@ def claims_product(report: Report, results: Sequence[ClaimResult], rows: Rows) -
         "paired-bootstrap 95 % interval (grids resampled): it holds where every interval "
         "lies on the claimed side, does not hold where one lies on the other side, and is "
         "not resolved otherwise; a claim without its rows is not tested. Numbers are "
-        "differences `value [low, high]`. Defaults are SPEC's; none was changed to make a "
-        "claim hold.\n\n" + report.table(table, "claims")
+        "differences `value [low, high]`. Defaults are the model's (docs/model.md); none "
+        "was changed to make a claim hold.\n\n" + report.table(table, "claims")
     )
     return table
 

@@ -1,4 +1,4 @@
-"""(b) Compute time per decision, beside the paper's own table, and the speed claim (SPEC §8)."""
+"""(b) Compute time per decision, beside the paper's own table, and the speed claim (model §8)."""
 
 from __future__ import annotations
 

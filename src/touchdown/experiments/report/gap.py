@@ -1,4 +1,4 @@
-"""(c) The gap to the high-information references, beside the paper's, and its claims (SPEC §8)."""
+"""(c) The gap to the high-information references, beside the paper's, and its claims (model §8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""(e) Heat maps over k × σ_noise, and the claims that range over regimes (SPEC §8)."""
+"""(e) Heat maps over k × σ_noise, and the claims that range over regimes (model §8)."""
 
 from __future__ import annotations
 

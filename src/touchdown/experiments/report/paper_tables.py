@@ -1,4 +1,4 @@
-"""The paper's own published numbers, read from its LaTeX source (SPEC §8).
+"""The paper's own published numbers, read from its LaTeX source (model §8).
 
 :data:`COMPUTE_TIME_TEX` and :data:`GAP_TEX` are the paper's tables ``tab:compute_time`` and
 ``tab:gap_to_upperbounds`` copied verbatim (one long caption line wrapped);

@@ -1,6 +1,6 @@
 """(h) Physical terrain: the paper's question on lunar DEMs (issue 10), with its claims.
 
-The tables, the figure and the refinement's distance from SPEC §2's white Gaussian noise are
+The tables, the figure and the refinement's distance from model §2's white Gaussian noise are
 :func:`touchdown.dem.report.physical_product`'s. The claims here are decided like every other
 claim (:mod:`touchdown.experiments.report.claims`): paired differences on the same grids with
 paired-bootstrap intervals, per (sensor, k) — a DEM terrain sets σ_noise per grid, so k and

@@ -1,4 +1,6 @@
-"""(a) Primary results: mean, P1, CE per policy in the headline regime, and its claims (SPEC §8)."""
+"""(a) Primary results: mean, P1, CE per policy in the headline regime, and its claims
+(model §8).
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The README's headline table, generated from a committed report's tables (SPEC §8).
+"""The README's headline table, generated from a committed report's tables (model §8).
 
 The block between :data:`START` and :data:`END` in README.md is written by
 ``touchdown report OUT --readme README.md`` (or :func:`update_readme`) from

@@ -1,6 +1,6 @@
 """(g) Sensing: the results under the ``gaussian`` sensor beside the ``designed`` one, the
 leak of the designed update, the calibration of both beliefs, and every claim re-tested
-under ``gaussian`` (SPEC §3, §8, §10, §11; issue 8).
+under ``gaussian`` (model §3, §8, §10, §11; issue 8).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ SENSING_REFERENCES = (
     ("mcts-blackbox", "Blackbox"),
     ("oracle-exact", "Exact"),
 )
-#: The calibration columns of SPEC §10 (per altitude band b).
+#: The calibration columns of model §10 (per altitude band b).
 BANDS = 4
 #: The central 90 % interval the calibration counts.
 NOMINAL = 0.90
@@ -104,7 +104,7 @@ def leak_table(rows: Rows) -> pd.DataFrame:
 
 def calibration_table(rows: Rows, seed: int = 0) -> pd.DataFrame:
     """Per sensor and altitude band: the fraction of sensed cells whose Y lies in the belief's
-    central 90 % interval (SPEC §10), with a 95 % bootstrap interval over episodes.
+    central 90 % interval (model §10), with a 95 % bootstrap interval over episodes.
     """
     names = [f"cover_n_{b}" for b in range(BANDS)] + [f"cover_hit_{b}" for b in range(BANDS)]
     if any(n not in rows.raw for n in names):
@@ -161,7 +161,7 @@ def sensing_product(
         parts.append("Leak: missing (no `decode` rows under the designed sensor).")
     else:
         parts.append(
-            "The leak of the designed update: `decode` (schedule inversion, SPEC §11) against "
+            "The leak of the designed update: `decode` (schedule inversion, model §11) against "
             "the best heuristic and `mcts-blackbox`; decode − best with paired 95 % "
             "intervals:\n\n" + report.table(leak, "sensing_leak")
         )

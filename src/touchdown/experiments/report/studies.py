@@ -1,4 +1,4 @@
-"""Every study and every regime an experiment ran: its summary table and figure (SPEC §8).
+"""Every study and every regime an experiment ran: its summary table and figure (model §8).
 
 This product needs no paper policy or regime: a user's own experiment, in any regimes, with
 any policies, sensors and terrains, gets one table (mean, P1, CE with 95 % bootstrap

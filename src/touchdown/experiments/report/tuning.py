@@ -1,5 +1,5 @@
 """Tuning products on tuning grids: the λ_explore sweep and the entropic β sweep, with the
-β-sensitivity claim (SPEC §8; issue 9 item 6).
+β-sensitivity claim (model §8; issue 9 item 6).
 """
 
 from __future__ import annotations

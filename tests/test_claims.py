@@ -48,6 +48,7 @@ def frame(spec: Spec, role: str = "eval", ms: dict[str, float] | None = None) ->
                     "landing_value": base + offset,
                     "step_ms_mean": step,
                     "step_ms_median": step,
+                    "step_ms": [np.full(4, step)] * GRIDS,
                     "policy_order": 0,
                 }
             )

@@ -240,5 +240,5 @@ def test_compute_time_median_is_over_all_decisions(tmp_path: Path) -> None:
     every = np.concatenate([np.asarray(v) for v in mcts["step_ms"]])
     assert len(every) == 4 * TINY["z0"]
     assert table.loc["mcts-mean:iterations=30", "median_ms"] == pytest.approx(np.median(every))
-    assert table.loc["mcts-mean:iterations=30", "median of"] == "all decisions"
-    assert table.loc["mean", "median of"] == "batched block time per decision"
+    assert table.loc["mcts-mean:iterations=30", "median of"] == "all decisions (timed one by one)"
+    assert table.loc["mean", "median of"] == "batched block time per decision, looks included"

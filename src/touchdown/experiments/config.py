@@ -48,6 +48,7 @@ _STUDY_KEYS = {
     "role",
     "sensors",
     "calibration",
+    "timed",
     "terrain",
     "terrain_params",
 }
@@ -75,6 +76,9 @@ class Study:
             experiment's ``sensor`` parameter. A policy that applies only under some sensors
             (``decode``) runs only under those.
         calibration: Add the calibration tallies (``cover_n_*``, ``cover_hit_*``) to the rows.
+        timed: Run every episode through ``run_episode``, so each decision is timed alone
+            (model §7; the batched engine times whole blocks): the rows the compute-time
+            product reads for the closed-form policies.
         terrain: Whole-terrain generator of its grids (``smooth``: model §2's default;
             ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement).
         terrain_params: The generator's parameters, as sorted (name, value) pairs.
@@ -92,6 +96,7 @@ class Study:
     pairs: tuple[tuple[float, float], ...] | None = None
     sensors: tuple[str, ...] | None = None
     calibration: bool = False
+    timed: bool = False
     terrain: str = "smooth"
     terrain_params: tuple[tuple[str, Any], ...] = ()
 
@@ -322,6 +327,9 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         calibration = raw.get("calibration", False)
         if not isinstance(calibration, bool):
             raise TouchdownError(f"{where}: calibration must be true or false")
+        timed = raw.get("timed", False)
+        if not isinstance(timed, bool):
+            raise TouchdownError(f"{where}: timed must be true or false")
         terrain, terrain_params = _terrain(raw, where)
         studies.append(
             Study(
@@ -336,6 +344,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 pairs=pairs,
                 sensors=sensors,
                 calibration=calibration,
+                timed=timed,
                 terrain=terrain,
                 terrain_params=terrain_params,
             )

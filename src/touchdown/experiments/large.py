@@ -6,7 +6,8 @@ its MCTS policies on the paper's grids, at most :data:`MCTS_GRIDS`. A study that
 (``sensing``) is split into its heuristic part, which keeps the name, and ``<name>-mcts``. The
 calibration tallies force every episode through ``run_episode``, so a calibration study keeps
 them only in a ``<name>-calibration`` copy on the paper's grids. Studies on other terrains
-(the lunar DEMs, about 40 ms per episode) keep the paper's grids. Grids 0 … N − 1 of a seed
+(the lunar DEMs, about 40 ms per episode) and the ``timed`` studies (every decision timed alone
+through ``run_episode``) keep the paper's grids. Grids 0 … N − 1 of a seed
 are drawn as model §2 says, so the first grids are the ``paper`` preset's.
 """
 
@@ -31,8 +32,8 @@ def paper_large(paper: Experiment) -> Experiment:
     """``paper`` with its heuristic studies at 20,000 grids and its MCTS at ≤ 1000."""
     studies: list[Study] = []
     for study in paper.studies:
-        if getattr(study, "terrain", "smooth") != "smooth":
-            studies.append(study)
+        if getattr(study, "terrain", "smooth") != "smooth" or study.timed:
+            studies.append(study)  # lunar terrain (≈ 40 ms per episode), decision timing
             continue
         heuristic = tuple(p for p in study.policies if not is_mcts(p.key))
         mcts = tuple(p for p in study.policies if is_mcts(p.key))

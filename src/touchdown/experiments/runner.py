@@ -47,6 +47,7 @@ class Task:
     calibration: bool = False
     terrain: str = "smooth"
     terrain_params: tuple[tuple[str, Any], ...] = ()
+    timed: bool = False
 
     @property
     def shard_name(self) -> str:
@@ -90,6 +91,7 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
                             study.calibration,
                             study.terrain,
                             study.terrain_params,
+                            study.timed,
                         )  # fmt: skip
                     )
     return tasks
@@ -103,6 +105,7 @@ def run_task(task: Task) -> pd.DataFrame:
         task.seed,
         range(task.first, task.last),
         calibration=task.calibration,
+        batched=False if task.timed else None,
         terrain=task.terrain,
         terrain_options=dict(task.terrain_params),
     )
@@ -369,6 +372,8 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
             entry["sensors"] = list(s.sensors)
         if s.calibration:
             entry["calibration"] = True
+        if s.timed:
+            entry["timed"] = True
         if s.terrain != "smooth" or s.terrain_params:
             entry["terrain"] = s.terrain
             entry["terrain_params"] = dict(s.terrain_params)

@@ -29,30 +29,45 @@ from touchdown.results import load_results
 SPEED_RATIO = 10.0
 
 
-def decision_medians(rows: Rows, k: float, sigma: float) -> dict[str, float] | None:
-    """Median over all decisions (not of per-episode medians) of each policy in one regime
-    whose decisions were timed one by one (the ``step_ms`` lists); None if the rows predate
-    those lists.
+def timed_rows(rows: Rows, k: float, sigma: float) -> pd.DataFrame | None:
+    """The evaluation rows of one regime whose decisions were timed one by one (a ``step_ms``
+    list: episodes run through ``run_episode``, e.g. MCTS or a ``timed`` study), one per
+    (world, policy), with ``timed_mean`` = the episode's mean ms per decision; None if the
+    rows predate those lists.
     """
     needed = ["study", "role", "seed", "k", "sigma_noise", "sensor", "terrain", "grid"]
-    try:
-        frame = load_results(
-            rows.out,
-            decision_times=True,
-            columns=[*needed, "policy", "policy_order", "step_ms"],
-            regime=(k, sigma),
-        )
-    except TouchdownError:  # in-memory rows: no shards to read the lists from
-        return None
-    if "step_ms" not in frame:
+    if "step_ms" in rows.raw:  # rows made in memory with their lists
+        frame = rows.raw
+    else:
+        try:
+            frame = load_results(
+                rows.out,
+                decision_times=True,
+                columns=[*needed, "policy", "policy_order", "step_ms"],
+                regime=(k, sigma),
+            )
+        except TouchdownError:  # in-memory rows without lists, and no shards to read them
+            return None
+    if "step_ms" not in frame or frame.empty:
         return None
     frame = frame[(frame["sensor"] == rows.sensor) & (frame["terrain"] == rows.terrain)]
-    frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma)
     frame = frame[frame["step_ms"].map(lambda v: v is not None and len(v) > 0)]
-    return {
-        str(policy): float(np.median(np.concatenate([np.asarray(v) for v in group["step_ms"]])))
-        for policy, group in frame.groupby("policy", sort=False)
-    }
+    frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma)
+    return frame.assign(timed_mean=[float(np.mean(v)) for v in frame["step_ms"]])
+
+
+def decision_times(rows: Rows, k: float, sigma: float) -> dict[str, tuple[float, float]] | None:
+    """(mean, median) over all decisions (not of per-episode medians) of each policy in one
+    regime whose decisions were timed one by one; None if the rows predate those lists.
+    """
+    frame = timed_rows(rows, k, sigma)
+    if frame is None:
+        return None
+    out = {}
+    for policy, group in frame.groupby("policy", sort=False):
+        ms = np.concatenate([np.asarray(v) for v in group["step_ms"]])
+        out[str(policy)] = (float(ms.mean()), float(np.median(ms)))
+    return out
 
 
 def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float]]:
@@ -77,15 +92,21 @@ def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float]]:
         )
         .reset_index()
     )
-    medians = decision_medians(rows, *where)
-    if medians is None:
+    times = decision_times(rows, *where)
+    if times is None:
         table["median of"] = "per-episode medians"
     else:
-        timed = table["policy"].isin(list(medians))
-        table["median_ms"] = [
-            medians.get(p, m) for p, m in zip(table["policy"], table["median_ms"], strict=True)
-        ]
-        table["median of"] = np.where(timed, "all decisions", "batched block time per decision")
+        timed = table["policy"].isin(list(times))
+        for column, n in (("mean_ms", 0), ("median_ms", 1)):
+            table[column] = [
+                times[p][n] if p in times else m
+                for p, m in zip(table["policy"], table[column], strict=True)
+            ]
+        table["median of"] = np.where(
+            timed,
+            "all decisions (timed one by one)",
+            "batched block time per decision, looks included",
+        )
     return table, where
 
 
@@ -136,15 +157,21 @@ def claim_heuristics_faster(rows: Rows) -> ClaimResult:
         "The heuristics are orders of magnitude faster than MCTS (mean decision time ratio "
         f"MCTS / heuristics ≥ {SPEED_RATIO:g}, {regime_text(*HEADLINE)})"
     )
-    frame = rows.regime(*HEADLINE)
+    # decision times alone (model §7): only episodes timed decision by decision count, not
+    # the batched engine's block time (which includes the looks)
+    frame = timed_rows(rows, *HEADLINE)
+    if frame is None:
+        frame = pd.DataFrame(columns=["policy"])
     mcts = [a for a, _ in MCTS_PAIRS]
-    heuristics = [p for p in PAPER_HEURISTICS if not frame.empty and p in set(frame["policy"])]
-    present = set(frame["policy"]) if not frame.empty else set()
+    heuristics = [p for p in PAPER_HEURISTICS if p in set(frame["policy"])]
+    present = set(frame["policy"])
     absent = [p for p in mcts if p not in present]
     if absent or not heuristics:
         what = ", ".join(absent) if absent else "the paper's heuristics"
-        return not_tested(text, f"no rows of {what} at {regime_text(*HEADLINE)}")
-    times = aligned(frame, [*heuristics, *mcts], column="step_ms_mean")
+        return not_tested(text, f"no per-decision times of {what} at {regime_text(*HEADLINE)}")
+    times = aligned(frame, [*heuristics, *mcts], column="timed_mean")
+    if len(times) == 0:
+        return not_tested(text, "no grid on which the heuristics and MCTS were both timed")
     point, boot = bootstrap_metric(times, "mean", rows.beta, CLAIM_BOOT)
     h = len(heuristics)
     ratio = float(point[h:].mean() / point[:h].mean())

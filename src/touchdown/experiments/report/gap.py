@@ -12,7 +12,7 @@ from touchdown.experiments.report.base import (
     HEADLINE,
     Report,
     Rows,
-    is_heuristic,
+    is_reference,
     label,
     per_policy,
     regime,
@@ -45,11 +45,14 @@ def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
 
 
 def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
-    """The closed-form heuristic with the highest CE in ``frame`` (the paper's "Best": no
-    reference, no MCTS, no diagnostic such as ``decode``).
+    """The non-reference policy with the highest CE in ``frame`` (model §8 (c)): any policy
+    of the lander — heuristic or MCTS on its own belief — but no high-information reference
+    and no diagnostic such as ``decode``.
     """
     stats = per_policy(frame, beta)
-    candidates = {p: m for p, m in stats.items() if is_heuristic(p)}
+    candidates = {
+        p: m for p, m in stats.items() if not is_reference(p) and not p.startswith("decode")
+    }
     if not candidates:
         return None
     return max(candidates, key=lambda p: candidates[p][2])

@@ -198,6 +198,9 @@ def test_sensing_product_under_both_sensors(tmp_path: Path) -> None:
     gap = pd.read_csv(tables / "sensing_gap.csv")
     assert set(gap["sensor"]) == {"designed", "gaussian"}
     assert (gap["Exact CE"] >= 0).all()
+    # the searches are found by name whatever their settings (mcts-belief:iterations=20)
+    assert gap["MCTS belief CE"].notna().all()
+    assert "### (g) Primary results" in (tmp_path / "REPORT.md").read_text()
     leak = pd.read_csv(tables / "sensing_leak.csv")
     assert len(leak) == 1 and leak["decode CE"].notna().all()
     calibration = pd.read_csv(tables / "sensing_calibration.csv")

@@ -58,10 +58,14 @@ def primary_table(rows: Rows) -> pd.DataFrame | None:
     return ordered(summary_table(frame, rows.beta))
 
 
-def primary_product(report: Report, rows: Rows, name: str = "primary") -> list[ClaimResult]:
-    """(a) Mean, P1, CE per policy at (k, σ) = (15, 5), table and figure."""
+def primary_product(
+    report: Report, rows: Rows, name: str = "primary", level: str = "## (a) "
+) -> list[ClaimResult]:
+    """(a) Mean, P1, CE per policy at (k, σ) = (15, 5), table and figure; ``level`` starts
+    its heading (another product showing it as a subsection passes e.g. ``"### "``).
+    """
     table = primary_table(rows)
-    heading = f"## (a) Primary results {regime_text(*HEADLINE)}, sensor `{rows.sensor}`"
+    heading = f"{level}Primary results {regime_text(*HEADLINE)}, sensor `{rows.sensor}`"
     if table is None:
         report.add(f"{heading}\n\nMissing: no evaluation rows {WHERE}.")
         return []

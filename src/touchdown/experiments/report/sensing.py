@@ -5,11 +5,12 @@ under ``gaussian`` (model §3, §8, §10, §11; issue 8).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from touchdown.calibration import BANDS
 from touchdown.experiments.report.base import (
     CLAIM_BOOT,
     Report,
@@ -31,8 +32,6 @@ SENSING_REFERENCES = (
     ("mcts-blackbox", "Blackbox"),
     ("oracle-exact", "Exact"),
 )
-#: The calibration columns of model §10 (per altitude band b).
-BANDS = 4
 #: The central 90 % interval the calibration counts.
 NOMINAL = 0.90
 
@@ -44,15 +43,25 @@ def best_heuristic(frame: pd.DataFrame, beta: float) -> str | None:
     return max(candidates, key=lambda p: candidates[p][2]) if candidates else None
 
 
+def named(stats: Mapping[str, object], name: str) -> str | None:
+    """The policy key in ``stats`` of the policy ``name`` (its exact key first, else the
+    first key with that name and settings, e.g. ``mcts-belief:iterations=200``).
+    """
+    if name in stats:
+        return name
+    keys = sorted(p for p in stats if p.split(":")[0] == name)
+    return keys[0] if keys else None
+
+
 def sensing_gap_table(rows: Rows) -> pd.DataFrame:
     """Per sensor and regime with a reference: the best heuristic by CE and each reference's
     gap (reference − best) in P1 and CE.
     """
     out = []
-    refs = [r for r, _ in SENSING_REFERENCES]
+    refs = {r for r, _ in SENSING_REFERENCES}
     evals = rows.all[(rows.all["role"] == "eval") & (rows.all["terrain"] == rows.terrain)]
     for sensor, by_sensor in evals.groupby("sensor", sort=False):
-        with_refs = by_sensor[by_sensor["policy"].isin(refs)]
+        with_refs = by_sensor[by_sensor["policy"].map(lambda p: p.split(":")[0] in refs)]
         for k, sigma in regimes(with_refs) if not with_refs.empty else []:
             frame = regime(by_sensor, k, sigma)
             best = best_heuristic(frame, rows.beta)
@@ -67,9 +76,10 @@ def sensing_gap_table(rows: Rows) -> pd.DataFrame:
                 "best CE": stats[best][2],
             }
             for ref, name in SENSING_REFERENCES:
+                key = named(stats, ref)
                 for n, metric in ((1, "P1"), (2, "CE")):
                     row[f"{name} {metric}"] = (
-                        stats[ref][n] - stats[best][n] if ref in stats else np.nan
+                        stats[key][n] - stats[best][n] if key is not None else np.nan
                     )
             out.append(row)
     return pd.DataFrame(out)
@@ -89,7 +99,8 @@ def leak_table(rows: Rows) -> pd.DataFrame:
             continue
         stats = per_policy(frame, rows.beta)
         row: dict[str, object] = {"k": k, "sigma_noise": sigma, "best heuristic": label(best)}
-        for policy, name in (("decode", "decode"), (best, "best"), ("mcts-blackbox", "Blackbox")):
+        blackbox = named(stats, "mcts-blackbox")
+        for policy, name in (("decode", "decode"), (best, "best"), (blackbox, "Blackbox")):
             for n, metric in enumerate(("mean", "P1", "CE")):
                 row[f"{name} {metric}"] = stats[policy][n] if policy in stats else np.nan
         for metric in ("p1", "ce"):
@@ -104,15 +115,20 @@ def leak_table(rows: Rows) -> pd.DataFrame:
 
 def calibration_table(rows: Rows, seed: int = 0) -> pd.DataFrame:
     """Per sensor and altitude band: the fraction of sensed cells whose Y lies in the belief's
-    central 90 % interval (model §10), with a 95 % bootstrap interval over episodes.
+    central 90 % interval (model §10), with a 95 % bootstrap interval over grids.
     """
     names = [f"cover_n_{b}" for b in range(BANDS)] + [f"cover_hit_{b}" for b in range(BANDS)]
     if any(n not in rows.raw for n in names):
         return pd.DataFrame()
     frame = rows.raw.dropna(subset=names)
+    frame = frame[(frame["terrain"] == rows.terrain) & (frame["role"] == "eval")]
+    # every policy on a grid looks at one world with one noise array: resample grids, not
+    # episodes (the tallies of a grid's episodes are correlated)
+    world = [c for c in ("study", "seed", "k", "sigma_noise", "grid") if c in frame]
     out = []
     rng = np.random.default_rng(seed)
-    for sensor, group in frame.groupby("sensor", sort=False):
+    for sensor, by_sensor in frame.groupby("sensor", sort=False):
+        group = by_sensor.groupby(world, sort=False)[names].sum()
         for b in range(BANDS):
             n = group[f"cover_n_{b}"].to_numpy(dtype=np.float64)
             hit = group[f"cover_hit_{b}"].to_numpy(dtype=np.float64)
@@ -145,7 +161,7 @@ def sensing_product(
         return []
     report.add(heading)
     gaussian = rows.for_sensor(GAUSSIAN)
-    primary_product(report, gaussian, name="primary_gaussian")
+    primary_product(report, gaussian, name="primary_gaussian", level="### (g) ")
     parts = []
     gap = sensing_gap_table(rows)
     if gap.empty:
@@ -172,7 +188,7 @@ def sensing_product(
         parts.append(
             f"Calibration: fraction of sensed cells whose Y lies in the belief's central "
             f"{NOMINAL:.0%} interval, per altitude band (95 % bootstrap intervals over "
-            "episodes):\n\n" + report.table(calibration, "sensing_calibration")
+            "grids):\n\n" + report.table(calibration, "sensing_calibration")
         )
     retested = evaluate(claims, gaussian)
     table = pd.DataFrame(

@@ -89,3 +89,8 @@ def test_bad_sensors_key_is_one_line(value, needle) -> None:
 def test_calibration_must_be_a_bool() -> None:
     with pytest.raises(TouchdownError, match="calibration must be true or false"):
         experiment(calibration="yes")
+
+
+def test_a_study_that_runs_nothing_is_refused() -> None:
+    with pytest.raises(TouchdownError, match="runs nothing: none of its policies applies"):
+        experiment(sensors=["gaussian"], policies=["decode"])

@@ -11,6 +11,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from touchdown import numba_cache
+
+numba_cache.refresh()  # before anything below is compiled or loaded from the cache
+
 #: Action displacements in model §1 order: up, down, left, right, none.
 DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
 DJ = np.array([0, 0, -1, 1, 0], dtype=np.int64)

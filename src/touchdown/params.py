@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 from dataclasses import dataclass, fields, replace
@@ -130,7 +131,11 @@ class Params:
         from touchdown.sensors import SENSORS  # the registry imports this module
 
         if not isinstance(self.sensor, str) or self.sensor not in SENSORS:
-            raise TouchdownError(f"unknown sensor {self.sensor!r} (known: {', '.join(SENSORS)})")
+            close = difflib.get_close_matches(str(self.sensor), list(SENSORS), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise TouchdownError(
+                f"unknown sensor {self.sensor!r}{hint} (known: {', '.join(SENSORS)})"
+            )
         i, j = self.start_cell
         if not (0 <= i < self.rows and 0 <= j < self.cols):
             raise TouchdownError(f"start ({i}, {j}) is outside the {self.rows}x{self.cols} grid")

@@ -382,7 +382,7 @@ def summary_figure(
     fig.suptitle(
         f"{head} — descent from z = {params.z0} "
         f"(sensing informative below z_upd = {params.z_upd}, k = {params.k:g}, "
-        f"σ_noise = {params.sigma_noise:g})\n"
+        f"σ_noise = {params.sigma_noise:.3g}, sensor {params.sensor})\n"
         + _summary_text(terrain, params, record.path, lateral),
         fontsize=11,
     )

@@ -115,6 +115,7 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
         click.echo(json.dumps(record.to_json()))
         return
     click.echo(f"policy        {spec.label} ({spec.key})")
+    click.echo(f"sensor        {record.sensor} (noise seed {list(record.noise_seed)})")
     click.echo(f"landing cell  {record.landing_cell}")
     click.echo(f"landing value {record.landing_value:.4f}")
     click.echo(f"lateral moves {record.lateral_moves}")
@@ -181,7 +182,8 @@ def compare(
     rows = episode_rows(params, specs, seed, range(grids))
     table = summary_table(pd.DataFrame(rows), params.beta)
     click.echo(
-        f"k = {params.k:g}, sigma_noise = {params.sigma_noise:g}, {grids} grids, seed {seed}"
+        f"k = {params.k:g}, sigma_noise = {params.sigma_noise:g}, sensor {params.sensor}, "
+        f"{grids} grids, seed {seed}"
     )
     click.echo(format_summary(table))
     if baseline is not None:
@@ -197,7 +199,7 @@ def compare(
 
         title = (
             f"Landing value over {grids} grids, k = {params.k:g}, "
-            f"σ_noise = {params.sigma_noise:g} (95 % bootstrap intervals)"
+            f"σ_noise = {params.sigma_noise:g}, sensor {params.sensor} (95 % bootstrap intervals)"
         )
         fmt = Path(figure).suffix.lstrip(".").lower()
         atomic_write(

@@ -33,7 +33,7 @@ from typing import Any
 
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
-from touchdown.policies import PolicySpec, did_you_mean, expand_policies
+from touchdown.policies import PolicySpec, applies_under, did_you_mean, expand_policies
 
 PRESETS = ("quick", "paper", "paper-large")
 _STUDY_KEYS = {
@@ -324,6 +324,12 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
             raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
         grids = _int(raw.get("grids", 200), where, "grids", 1)
         sensors = _sensors(raw["sensors"], where) if "sensors" in raw else None
+        runs_under = sensors or (params.sensor,)
+        if not any(applies_under(p, sensor) for p in policies for sensor in runs_under):
+            raise TouchdownError(
+                f"{where}: runs nothing: none of its policies applies under sensor(s) "
+                f"{', '.join(runs_under)}"
+            )
         calibration = raw.get("calibration", False)
         if not isinstance(calibration, bool):
             raise TouchdownError(f"{where}: calibration must be true or false")

@@ -55,6 +55,8 @@ class GaussianSensor:
 
     def sense(self, belief: Belief, terrain: Terrain, cell: tuple[int, int], z: int) -> None:
         """K = σ²/(σ² + s²), μ ← μ + K·(o − μ), σ² ← σ²·(1 − K) on F(cell, z) (§10)."""
+        if not 1 <= z <= self.params.z0:
+            raise ValueError(f"a look is at an altitude 1 … z0 = {self.params.z0}, not {z}")
         s2 = float(self.variance[z])
         if math.isinf(s2):
             return  # no information at this altitude: the look changes nothing

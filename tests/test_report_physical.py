@@ -115,3 +115,11 @@ def test_report_of_a_physical_study_has_product_h(tmp_path):
     assert "Claims of product (h)" in text
     assert "[lunar, gaussian, k = 15] entropic-max:explore beats Mean on P1 and CE" in text
     assert (tmp_path / "tables" / "claims_h.csv").is_file()
+    # σ_noise differs per lunar grid: the per-study tables are one per (sensor, k), not per grid
+    studies = sorted(p.name for p in (tmp_path / "tables").glob("study_p__*.csv"))
+    assert studies == ["study_p__designed__lunar__k15__lunar.csv",
+                       "study_p__gaussian__lunar__k15__lunar.csv"]  # fmt: skip
+    from touchdown.results import load_results, paired_table
+
+    versus = paired_table(load_results(tmp_path), "mean", 0.5)
+    assert len(versus) == 2 * 2 and (versus["grids"] == 4).all()  # 2 sensors x 2 policies

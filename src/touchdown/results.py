@@ -189,7 +189,11 @@ def paired_table(
     world = [c for c in WORLD if c in rows]
     group_cols = [c for c in by if c in rows]
     out = []
-    groups = rows.groupby(group_cols, sort=False) if group_cols else [((), rows)]
+    if "sigma_noise" in group_cols and "terrain" in rows:
+        # a physical terrain sets σ_noise per grid: its regime is k alone (σ_noise shown NaN)
+        rows = rows.assign(sigma_noise=rows["sigma_noise"].where(rows["terrain"] == "smooth"))
+        world = [c for c in world if c != "sigma_noise"]
+    groups = rows.groupby(group_cols, sort=False, dropna=False) if group_cols else [((), rows)]
     for keys, group in groups:
         keys = keys if isinstance(keys, tuple) else (keys,)
         base = group[group["policy"] == key].drop_duplicates(world)

@@ -63,6 +63,15 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")
 
 
+def _regimes(frame: pd.DataFrame, terrain: str) -> list[tuple[float, float | None, pd.DataFrame]]:
+    """(k, σ_noise, rows) per regime; a physical terrain sets σ_noise per grid, so its regime
+    is k alone (σ_noise None).
+    """
+    if terrain == "smooth":
+        return [(k, sigma, regime(frame, k, sigma)) for k, sigma in regimes(frame)]
+    return [(float(k), None, sub) for k, sub in frame.groupby("k", sort=True)]
+
+
 def study_product(
     report: Report, rows: Rows, baseline: str | None = None, n_boot: int = N_BOOT
 ) -> list[ClaimResult]:
@@ -87,14 +96,18 @@ def study_product(
         role = str(by_study["role"].iloc[0])
         parts.append(f"### Study `{study}` ({role})")
         for (sensor, terrain), sub in by_study.groupby(["sensor", "terrain"], sort=False):
-            for k, sigma in regimes(sub):
-                here = regime(sub, k, sigma)
-                name = _slug(f"study_{study}__{sensor}__{terrain}__k{k:g}__s{sigma:g}")
+            for k, sigma, here in _regimes(sub, terrain):
+                noise = f"s{sigma:g}" if sigma is not None else terrain
+                name = _slug(f"study_{study}__{sensor}__{terrain}__k{k:g}__{noise}")
                 table = ordered(summary_table(here, rows.beta))
                 grids = int(here.groupby("policy")["grid"].nunique().max())
+                spread = (
+                    f"σ_noise = {sigma:g}"
+                    if sigma is not None
+                    else "σ_noise per grid (the terrain's refinement std)"
+                )
                 where = (
-                    f"k = {k:g}, σ_noise = {sigma:g}, sensor `{sensor}`, terrain `{terrain}`, "
-                    f"{grids} grids"
+                    f"k = {k:g}, {spread}, sensor `{sensor}`, terrain `{terrain}`, {grids} grids"
                 )
                 image = study_figure(report, table, name, f"{study}: {where}".replace("`", ""))
                 block = f"#### {where}\n\n{image}\n\n" + report.table(table[COLUMNS], name)

@@ -47,9 +47,13 @@ def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
 def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
     """The non-reference policy with the highest CE in ``frame`` (model §8 (c)): any policy
     of the lander — heuristic or MCTS on its own belief — but no high-information reference
-    and no diagnostic such as ``decode``.
+    and no diagnostic such as ``decode``, among the policies run on every grid of ``frame``.
     """
-    stats = per_policy(frame, beta)
+    # only policies run on every grid of the regime: a CE over a subsample (a study run on
+    # fewer grids) is not comparable with the others'
+    grids = frame.groupby("policy")["grid"].nunique()
+    full = set(grids[grids == grids.max()].index)
+    stats = per_policy(frame[frame["policy"].isin(full)], beta)
     candidates = {
         p: m for p, m in stats.items() if not is_reference(p) and not p.startswith("decode")
     }
@@ -86,7 +90,8 @@ def gap_product(report: Report, rows: Rows) -> list[ClaimResult]:
         return []
     text = (
         f"{heading}\n\n"
-        "Per regime, the closed-form heuristic with the highest CE and (reference − best) for "
+        "Per regime, the non-reference policy (a heuristic or an MCTS on the lander's own "
+        "belief, run on every grid of the regime) with the highest CE and (reference − best) for "
         "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
         "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
     )

@@ -94,3 +94,17 @@ def test_calibration_must_be_a_bool() -> None:
 def test_a_study_that_runs_nothing_is_refused() -> None:
     with pytest.raises(TouchdownError, match="runs nothing: none of its policies applies"):
         experiment(sensors=["gaussian"], policies=["decode"])
+
+
+def test_shards_written_before_a_column_existed_read_with_its_default(tmp_path: Path) -> None:
+    import pandas as pd
+
+    from touchdown.results import load_results
+
+    run_experiment(experiment(sensors=["gaussian"]), tmp_path / "o", executor="serial",
+                   progress=False)  # fmt: skip
+    shard = sorted((tmp_path / "o" / "episodes").glob("*.parquet"))[0]
+    pd.read_parquet(shard).drop(columns=["terrain"]).to_parquet(shard, index=False)
+    rows = load_results(tmp_path / "o")
+    assert rows["terrain"].notna().all() and set(rows["terrain"]) == {"smooth"}
+    assert set(rows["sensor"]) == {"gaussian"}

@@ -66,9 +66,15 @@ DECISION_TIMES = "step_ms"
 
 
 def with_defaults(rows: pd.DataFrame) -> pd.DataFrame:
-    """``rows`` with every :data:`DEFAULTS` column present."""
-    missing = {c: v for c, v in DEFAULTS.items() if c not in rows}
-    return rows.assign(**missing) if missing else rows
+    """``rows`` with every :data:`DEFAULTS` column present and filled: shards written before
+    a column existed lack it, and concatenated with newer shards they hold NaN there.
+    """
+    filled = {
+        c: (rows[c].fillna(v) if c in rows else v)
+        for c, v in DEFAULTS.items()
+        if c not in rows or rows[c].isna().any()
+    }
+    return rows.assign(**filled) if filled else rows
 
 
 def load_results(

@@ -51,7 +51,8 @@ def timed_rows(rows: Rows, k: float, sigma: float) -> pd.DataFrame | None:
     if "step_ms" not in frame or frame.empty:
         return None
     frame = frame[(frame["sensor"] == rows.sensor) & (frame["terrain"] == rows.terrain)]
-    frame = frame[frame["step_ms"].map(lambda v: v is not None and len(v) > 0)]
+    # None (batched rows) or NaN (shards written before the lists) mean "not timed alone"
+    frame = frame[frame["step_ms"].map(lambda v: hasattr(v, "__len__") and len(v) > 0)]
     frame = regime(dedupe(frame[frame["role"] == "eval"]), k, sigma)
     return frame.assign(timed_mean=[float(np.mean(v)) for v in frame["step_ms"]])
 

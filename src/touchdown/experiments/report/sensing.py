@@ -23,6 +23,7 @@ from touchdown.experiments.report.base import (
 )
 from touchdown.experiments.report.claims import Claim, ClaimResult, difference, evaluate
 from touchdown.experiments.report.primary import primary_product
+from touchdown.plots import is_reference
 
 GAUSSIAN = "gaussian"
 DESIGNED = "designed"
@@ -115,16 +116,20 @@ def leak_table(rows: Rows) -> pd.DataFrame:
 
 def calibration_table(rows: Rows, seed: int = 0) -> pd.DataFrame:
     """Per sensor and altitude band: the fraction of sensed cells whose Y lies in the belief's
-    central 90 % interval (model §10), with a 95 % bootstrap interval over grids.
+    central 90 % interval (model §10), over the episodes of policies that steer by their
+    belief, with a 95 % bootstrap interval over grids.
     """
     names = [f"cover_n_{b}" for b in range(BANDS)] + [f"cover_hit_{b}" for b in range(BANDS)]
     if any(n not in rows.raw for n in names):
         return pd.DataFrame()
     frame = rows.raw.dropna(subset=names)
     frame = frame[(frame["terrain"] == rows.terrain) & (frame["role"] == "eval")]
-    # every policy on a grid looks at one world with one noise array: resample grids, not
-    # episodes (the tallies of a grid's episodes are correlated)
-    world = [c for c in ("study", "seed", "k", "sigma_noise", "grid") if c in frame]
+    # only landers that steer by their belief: a reference that reads the truth (oracle-exact,
+    # mcts-oracle, mcts-blackbox) looks where Y is extreme, and there no belief is calibrated
+    frame = frame[~frame["policy"].map(is_reference)]
+    # a grid's terrain and noise come from its (seed, grid) streams in every regime and for
+    # every policy (common random numbers), so its tallies are correlated: resample grids
+    world = [c for c in ("seed", "grid") if c in frame]
     out = []
     rng = np.random.default_rng(seed)
     for sensor, by_sensor in frame.groupby("sensor", sort=False):

@@ -7,16 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from touchdown.cli import main
+from test_cli import run
 from touchdown.terrain import load_terrain
 
 SMALL = ("--rows", 12, "--cols", 12, "--z0", 12, "--z-upd", 9)
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

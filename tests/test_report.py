@@ -245,3 +245,16 @@ def test_compute_time_median_is_over_all_decisions(tmp_path: Path) -> None:
     assert table.loc["mcts-mean:iterations=30", "median_ms"] == pytest.approx(np.median(every))
     assert table.loc["mcts-mean:iterations=30", "median of"] == "all decisions (timed one by one)"
     assert table.loc["mean", "median of"] == "batched block time per decision, looks included"
+
+
+def test_report_without_the_per_study_section(tmp_path: Path, capsys) -> None:
+    from touchdown.cli import main
+
+    out = _run(tmp_path, {"name": "s", "grids": 3, "block": 3, "regimes": [[4, 2]],
+                          "policies": ["mean", "cvar"]})  # fmt: skip
+    assert main(["report", str(out), "--no-studies"]) == 0
+    text = (out / "REPORT.md").read_text()
+    assert "## Every study and regime" not in text and "## (a) Primary results" in text
+    assert not list((out / "tables").glob("study_*"))
+    assert main(["report", str(out)]) == 0
+    assert "## Every study and regime" in (out / "REPORT.md").read_text()

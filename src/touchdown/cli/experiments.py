@@ -137,7 +137,13 @@ def run(experiment: str, **options: Any) -> None:
     type=click.Path(dir_okay=False, exists=True),
     help="Rewrite this README's headline block from the report's tables.",
 )
-def report(out: str, baseline: str | None, readme: str | None) -> None:
+@click.option(
+    "--no-studies",
+    is_flag=True,
+    help="Leave out the per-study section (one table and figure per study and regime; "
+    "slow at 20,000 grids per regime).",
+)
+def report(out: str, baseline: str | None, readme: str | None, no_studies: bool) -> None:
     """Write OUT/REPORT.md with figures and tables from the stored rows only."""
     from touchdown.experiments.report import write_report
 
@@ -147,7 +153,7 @@ def report(out: str, baseline: str | None, readme: str | None) -> None:
         from touchdown.experiments.report.readme import readme_block
 
         readme_block(readme)  # refuse a README without markers before the report runs
-    click.echo(f"wrote {write_report(out, baseline=baseline)}")
+    click.echo(f"wrote {write_report(out, baseline=baseline, per_study=not no_studies)}")
     if readme:
         from touchdown.experiments.report.readme import update_readme
 

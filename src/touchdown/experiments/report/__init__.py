@@ -88,12 +88,13 @@ def headline_table(out: str | Path) -> pd.DataFrame | None:
     return primary.primary_table(load_rows(out))
 
 
-def write_report(out: str | Path, baseline: str | None = None) -> Path:
+def write_report(out: str | Path, baseline: str | None = None, per_study: bool = True) -> Path:
     """Write ``OUT/REPORT.md`` and its figures and tables; return the report's path.
 
     Args:
         out: The experiment folder.
         baseline: A policy to compare every other one with, per study and regime.
+        per_study: Add the per-study section (every study, sensor, terrain and regime).
 
     Raises:
         TouchdownError: ``OUT`` is not an experiment folder, or ``baseline`` never ran.
@@ -126,7 +127,8 @@ def write_report(out: str | Path, baseline: str | None = None) -> Path:
         if declared:
             table = pd.DataFrame([c.to_dict() for c in declared])
             report.add(f"Claims of product ({name}):\n\n" + report.table(table, f"claims_{name}"))
-    studies.study_product(report, rows, baseline)
+    if per_study:
+        studies.study_product(report, rows, baseline)
     path = out / "REPORT.md"
     text = "\n\n".join(report.sections) + "\n"
     atomic_write(path, lambda p: p.write_text(text))

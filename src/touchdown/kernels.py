@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from touchdown import numba_cache
+from touchdown.scores import cvar_coefficient, evar_coefficient
 
 numba_cache.refresh()  # before anything below is compiled or loaded from the cache
 
@@ -24,6 +25,27 @@ NONE = 4
 #: family μ − (β/2)·σ_ref·σ with σ_ref the cell's own σ or the max / mean / min over R_t.
 KIND_MEAN, KIND_LINEAR, KIND_ENTROPIC_CELL = 0, 1, 2
 KIND_ENTROPIC_MAX, KIND_ENTROPIC_MEAN, KIND_ENTROPIC_MIN = 3, 4, 5
+
+#: Compiled score kind of each built-in score of model §4 (the MCTS search and the engine).
+SCORE_KINDS: dict[str, int] = {
+    "mean": KIND_MEAN,
+    "cvar": KIND_LINEAR,
+    "evar": KIND_LINEAR,
+    "entropic-cell": KIND_ENTROPIC_CELL,
+    "entropic-max": KIND_ENTROPIC_MAX,
+    "entropic-mean": KIND_ENTROPIC_MEAN,
+    "entropic-min": KIND_ENTROPIC_MIN,
+}
+
+
+def linear_coefficient(name: str, alpha: float) -> float:
+    """k(α) of a linear score μ − k·σ (``cvar``, ``evar``; model §4), 0 for the others."""
+    if name == "cvar":
+        return cvar_coefficient(alpha)
+    if name == "evar":
+        return evar_coefficient(alpha)
+    return 0.0
+
 
 #: numpy's pairwise-summation block (``PW_BLOCKSIZE`` of its float loops).
 _PW_BLOCK = 128

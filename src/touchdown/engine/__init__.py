@@ -22,21 +22,12 @@ from touchdown.engine import batch
 from touchdown.grid import footprint_offsets
 from touchdown.params import Params
 from touchdown.policies import BUILTIN_BUILDERS, POLICY_BUILDERS, PolicySpec, spec_params
-from touchdown.scores import BUILTIN_SCORES, SCORES, cvar_coefficient, evar_coefficient
+from touchdown.scores import BUILTIN_SCORES, SCORES
 from touchdown.sensing import schedule, sigma_after
 from touchdown.sensors import SENSORS, DesignedSensor, GaussianSensor, measurement_variance
 from touchdown.terrain import Terrain
 
-#: Compiled score kind of each built-in score of §4.
-SCORE_KINDS: dict[str, int] = {
-    "mean": kernels.KIND_MEAN,
-    "cvar": kernels.KIND_LINEAR,
-    "evar": kernels.KIND_LINEAR,
-    "entropic-cell": kernels.KIND_ENTROPIC_CELL,
-    "entropic-max": kernels.KIND_ENTROPIC_MAX,
-    "entropic-mean": kernels.KIND_ENTROPIC_MEAN,
-    "entropic-min": kernels.KIND_ENTROPIC_MIN,
-}
+SCORE_KINDS = kernels.SCORE_KINDS
 
 
 @dataclass(frozen=True)
@@ -107,11 +98,7 @@ def batch_spec(spec: PolicySpec, params: Params) -> BatchSpec | None:
         return None
     if SCORES.get(name) not in BUILTIN_SCORES:
         return None
-    coef = 0.0
-    if name == "cvar":
-        coef = cvar_coefficient(p.alpha)
-    elif name == "evar":
-        coef = evar_coefficient(p.alpha)
+    coef = kernels.linear_coefficient(name, p.alpha)
     return BatchSpec(batch.MODE_PLANNER, SCORE_KINDS[name], spec.explore, sensor, p, coef)
 
 

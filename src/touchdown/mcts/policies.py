@@ -8,28 +8,21 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from touchdown import kernels
 from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_offsets, l1_window, reachable_mask, reachable_window
 from touchdown.mcts import search
 from touchdown.mcts.settings import VARIANTS, MCTSSettings
 from touchdown.params import Params
-from touchdown.scores import BUILTIN_SCORES, cvar_coefficient, evar_coefficient, get_score
+from touchdown.scores import BUILTIN_SCORES, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
 from touchdown.sensors import measurement_variance
 from touchdown.terrain import Terrain
 
 Array = NDArray[np.float64]
 
-#: Rollout scores ``mcts-blackbox`` has compiled: name → kind of :mod:`touchdown.mcts.search`.
-SCORE_KINDS: dict[str, int] = {
-    "mean": search.KIND_MEAN,
-    "cvar": search.KIND_LINEAR,
-    "evar": search.KIND_LINEAR,
-    "entropic-cell": search.KIND_ENTROPIC_CELL,
-    "entropic-max": search.KIND_ENTROPIC_MAX,
-    "entropic-mean": search.KIND_ENTROPIC_MEAN,
-    "entropic-min": search.KIND_ENTROPIC_MIN,
-}
+#: Rollout scores the look-simulating searches have compiled: name → kind (model §4).
+SCORE_KINDS = kernels.SCORE_KINDS
 
 #: Sensors whose looks the sampling searches simulate in compiled form (§10, §11).
 COMPILED_SENSORS: tuple[str, ...] = ("designed", "gaussian")
@@ -173,12 +166,7 @@ class MCTSPolicy:
         self._gaussian = p.sensor == "gaussian"
         self._variance = measurement_variance(p) if self._gaussian else np.full(p.z0 + 1, np.inf)
         self._kind = SCORE_KINDS[name]
-        if name == "cvar":
-            self._coef = cvar_coefficient(p.alpha)
-        elif name == "evar":
-            self._coef = evar_coefficient(p.alpha)
-        else:
-            self._coef = 0.0
+        self._coef = kernels.linear_coefficient(name, p.alpha)
         self._off_ptr, self._off_di, self._off_dj = footprint_offsets(
             p.z0, p.theta, max(p.rows, p.cols) - 1
         )

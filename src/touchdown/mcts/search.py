@@ -25,11 +25,15 @@ the root's choice) and the greedy rollout step:
 All three give the same actions, visits and Q as :mod:`touchdown.mcts.reference`.
 
 Everything is compiled with ``numba.njit(cache=True)``; nothing recompiles on a second run.
+Helpers called per step or per cell that allocate nothing are compiled with ``_nrt=False``
+(no reference counting) and take arrays, never tuples of arrays, where they can: numba
+increments and decrements the count of every array a call binds (atomic operations, ≈ 10 ns
+a pair), which had cost ``mcts-belief`` more than half of its decision time.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numba import njit
@@ -51,8 +55,11 @@ from touchdown.mcts.rng import NORMAL_TABLE, normal_at
 #: The largest draw of :func:`touchdown.mcts.rng.normal_at`, for bounds.
 NORMAL_MAX = float(NORMAL_TABLE.max())
 
+#: ``njit`` without reference counting, for helpers that allocate no array (module docstring).
+_njit_plain = cast(Any, njit)(cache=True, _nrt=False)
 
-@njit(cache=True)
+
+@_njit_plain
 def _frozen_target(score: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float) -> int:
     """First row-major argmax over R(cell, alt) of score − λ·d (§5)."""
     ci = cell // cols
@@ -92,7 +99,7 @@ def _row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> n
     return out
 
 
-@njit(cache=True)
+@_njit_plain
 def _bounded_target(
     score: np.ndarray, row_max: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float
 ) -> int:
@@ -191,7 +198,7 @@ def _new_tree(iterations: int, z: int, root: int) -> _Tree:
     return tree
 
 
-@njit(cache=True, inline="always")
+@_njit_plain
 def _select(tree: _Tree, node: int, c_uct: float) -> int:
     """The first untried action, else the UCB maximiser (ties in action order)."""
     for a in range(5):
@@ -208,7 +215,7 @@ def _select(tree: _Tree, node: int, c_uct: float) -> int:
     return chosen
 
 
-@njit(cache=True, inline="always")
+@_njit_plain
 def _expand(tree: _Tree, node: int, a: int, rows: int, cols: int) -> int:
     """Add the child of ``node`` by the untried action ``a`` to the tree; returns its id."""
     nxt = tree.size[0]
@@ -219,7 +226,7 @@ def _expand(tree: _Tree, node: int, a: int, rows: int, cols: int) -> int:
     return nxt
 
 
-@njit(cache=True, inline="always")
+@_njit_plain
 def _backpropagate(tree: _Tree, depth: int, g: float) -> None:
     """Add the return ``g`` to the first ``depth`` steps of the path (incremental mean Q)."""
     for k in range(depth):
@@ -322,7 +329,7 @@ def _new_memo(z: int, n_cells: int, iterations: int) -> _RolloutMemo:
     )
 
 
-@njit(cache=True)
+@_njit_plain
 def _pend(memo: _RolloutMemo, n_pending: int, key: int, lateral: int) -> int:
     """Note that the rollout reached the state ``key`` on the root belief; returns the new count."""
     memo.key[n_pending] = key
@@ -330,7 +337,7 @@ def _pend(memo: _RolloutMemo, n_pending: int, key: int, lateral: int) -> int:
     return n_pending + 1
 
 
-@njit(cache=True)
+@_njit_plain
 def _recall(
     memo: _RolloutMemo, key: int, cell: int, alt: int, lateral: int
 ) -> tuple[int, int, int, int]:
@@ -346,7 +353,7 @@ def _recall(
     return cell, alt, lateral, _pend(memo, 0, key, lateral)
 
 
-@njit(cache=True)
+@_njit_plain
 def _memorise(memo: _RolloutMemo, n_pending: int, cell: int, lateral: int) -> None:
     """Store the finished rollout (landing ``cell``, ``lateral`` moves in all) for every
     pending state.
@@ -448,7 +455,7 @@ def search_frozen(
     return _root_result(tree)
 
 
-@njit(cache=True)
+@_njit_plain
 def _sigma_ref(kind: int, sigma: np.ndarray, cell: int, alt: int, rows: int, cols: int) -> float:
     """σ_ref over R(cell, alt) for the reachable-set entropic scores (§4); 0 otherwise."""
     if kind < KIND_ENTROPIC_MAX:
@@ -474,7 +481,7 @@ def _sigma_ref(kind: int, sigma: np.ndarray, cell: int, alt: int, rows: int, col
     return acc
 
 
-@njit(cache=True)
+@_njit_plain
 def _belief_target(
     kind: int,
     mu: np.ndarray,
@@ -567,7 +574,7 @@ class _Edits(NamedTuple):
     counter: np.ndarray
 
 
-@njit(cache=True)
+@_njit_plain
 def _sorted_target(
     kind: int,
     mu: np.ndarray,
@@ -620,7 +627,7 @@ def _sorted_target(
     return target
 
 
-@njit(cache=True)
+@_njit_plain
 def _sense(
     mu: np.ndarray,
     sigma: np.ndarray,
@@ -668,7 +675,7 @@ def _sense(
     return n_log
 
 
-@njit(cache=True)
+@_njit_plain
 def _undo(mu: np.ndarray, sigma: np.ndarray, edits: _Edits, n_log: int) -> None:
     """Restore the working belief from the first ``n_log`` undo-log entries, latest first."""
     for k in range(n_log - 1, -1, -1):
@@ -709,7 +716,7 @@ def _world_value(
     return truth[idx]
 
 
-@njit(cache=True)
+@_njit_plain
 def _look(
     mu: np.ndarray,
     sigma: np.ndarray,
@@ -779,7 +786,7 @@ def _look(
     return n_log
 
 
-@njit(cache=True)
+@_njit_plain
 def _footprint_target(
     kind: int,
     mu: np.ndarray,
@@ -816,10 +823,16 @@ def _footprint_target(
     return target
 
 
-@njit(cache=True)
+@_njit_plain
 def _footprint_best(
     kind: int,
-    sensor: _Sensor,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    w: float,
+    s: float,
     cell: int,
     alt: int,
     rows: int,
@@ -831,7 +844,8 @@ def _footprint_best(
     fb_val: np.ndarray,
 ) -> int:
     """First row-major argmax over F(cell, alt) ∩ R(cell, alt) of ρ − λ·d just after sensing
-    at (cell, alt); memoised in ``fb_idx``/``fb_val`` (key ``alt * rows * cols + cell``).
+    at (cell, alt), with w = w(alt) and s = σ_new(alt); memoised in ``fb_idx``/``fb_val``
+    (key ``alt * rows * cols + cell``).
 
     Right after that sensing every footprint cell holds μ = prior + w(alt)·Δ and
     σ = σ_new(alt) whatever the path before (under the conditions of
@@ -843,20 +857,18 @@ def _footprint_best(
         return key
     ci = cell // cols
     cj = cell % cols
-    w = sensor.weight[alt]
-    s = sensor.sigma_new[alt]
     best = -np.inf
     target = cell
-    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
-        i = ci + sensor.off_di[k]
-        j = cj + sensor.off_dj[k]
+    for k in range(off_ptr[alt], off_ptr[alt + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
-        d = abs(sensor.off_di[k]) + abs(sensor.off_dj[k])
+        d = abs(off_di[k]) + abs(off_dj[k])
         if d > alt:
             continue
         idx = i * cols + j
-        m = sensor.prior[idx] + w * sensor.refinement[idx]
+        m = prior[idx] + w * refinement[idx]
         v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
         if v > best:
             best = v
@@ -1032,59 +1044,43 @@ def search_blackbox(
     return _root_result(tree)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _tagged_score(
     kind: int,
-    idx: int,
-    tag: np.ndarray,
-    base: int,
-    root_score: np.ndarray,
-    sensor: _Sensor,
-    coef: float,
-    half_beta: float,
-) -> float:
-    """Score of a cell on the lazily sensed belief of :func:`search_blackbox_local`.
-
-    ``tag[idx] = base + alt`` when the cell's last sensing in this iteration was at ``alt``:
-    it then holds μ = prior + w(alt)·Δ and σ = σ_new(alt) (the same floating-point
-    expressions as :func:`_sense`); any older tag means the root belief's score.
-    """
-    t = tag[idx]
-    if t > base:
-        a = t - base
-        m = sensor.prior[idx] + sensor.weight[a] * sensor.refinement[idx]
-        return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
-    return root_score[idx]
-
-
-@njit(cache=True)
-def _tagged_score_drawn(
-    kind: int,
-    idx: int,
-    tag: np.ndarray,
-    base: int,
-    root_score: np.ndarray,
-    sensor: _Sensor,
-    coef: float,
-    half_beta: float,
+    a: int,
+    root_s: float,
+    prior_i: float,
+    ref_i: float,
+    mu0_i: float,
+    sigma0_i: float,
+    w_a: float,
+    s_a: float,
+    sampled: bool,
     key: int,
-    mu0: np.ndarray,
-    sigma0: np.ndarray,
     it: int,
+    idx: int,
+    coef: float,
+    half_beta: float,
 ) -> float:
-    """:func:`_tagged_score` on iteration ``it``'s drawn world (``mcts-belief``): Δ = Ỹ − prior
-    with Ỹ = μ0 + σ0·N, in the floating-point order of :func:`_look`.
+    """Score of cell ``idx`` on the lazily sensed belief of :func:`search_blackbox_local`.
+
+    ``a`` is the altitude of the cell's lowest sensing in iteration ``it`` (0: none, the cell
+    still has its root score ``root_s``); then μ = prior + w(a)·Δ and σ = σ_new(a), with
+    w_a = w(a), s_a = σ_new(a), in the floating-point order of :func:`_sense` / :func:`_look`:
+    Δ is the true refinement ``ref_i``, or on a drawn world (``sampled``, mcts-belief)
+    Ỹ − prior with Ỹ = μ0 + σ0·N. Scalars only, so a call costs no reference counting.
     """
-    t = tag[idx]
-    if t > base:
-        a = t - base
-        y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
-        m = sensor.prior[idx] + sensor.weight[a] * (y - sensor.prior[idx])
-        return _cell_score(kind, m, sensor.sigma_new[a], coef, half_beta, 0.0)
-    return root_score[idx]
+    if a == 0:
+        return root_s
+    if sampled:
+        y = mu0_i + sigma0_i * normal_at(key, it, idx, 0)
+        delta = y - prior_i
+    else:
+        delta = ref_i
+    return _cell_score(kind, prior_i + w_a * delta, s_a, coef, half_beta, 0.0)
 
 
-@njit(cache=True)
+@_njit_plain
 def _tag_footprint(
     tag: np.ndarray,
     code: int,
@@ -1111,7 +1107,7 @@ def _tag_footprint(
             tag[row + j] = code
 
 
-@njit(cache=True)
+@_njit_plain
 def _tagged_target(
     kind: int,
     cell: int,
@@ -1124,7 +1120,10 @@ def _tagged_target(
     tag: np.ndarray,
     base: int,
     root_score: np.ndarray,
-    sensor: _Sensor,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
     order: np.ndarray,
     bound: float,
     sampled: bool,
@@ -1157,12 +1156,11 @@ def _tagged_target(
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        if sampled:
-            s = _tagged_score_drawn(
-                kind, idx, tag, base, root_score, sensor, coef, half_beta, key, mu0, sigma0, it
-            )
-        else:
-            s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
+        a = max(tag[idx] - base, 0)
+        s = _tagged_score(
+            kind, a, root_score[idx], prior[idx], refinement[idx], mu0[idx], sigma0[idx],
+            weight[a], sigma_new[a], sampled, key, it, idx, coef, half_beta,
+        )  # fmt: skip
         v = s - lam * float(d)
         if v > best or (v == best and idx < target):
             best = v
@@ -1177,12 +1175,11 @@ def _tagged_target(
         row = i * cols
         for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
             idx = row + j
-            if sampled:
-                s = _tagged_score_drawn(
-                    kind, idx, tag, base, root_score, sensor, coef, half_beta, key, mu0, sigma0, it
-                )
-            else:
-                s = _tagged_score(kind, idx, tag, base, root_score, sensor, coef, half_beta)
+            a = max(tag[idx] - base, 0)
+            s = _tagged_score(
+                kind, a, root_score[idx], prior[idx], refinement[idx], mu0[idx], sigma0[idx],
+                weight[a], sigma_new[a], sampled, key, it, idx, coef, half_beta,
+            )  # fmt: skip
             v = s - lam * float(di + abs(j - cj))
             if v > best:
                 best = v
@@ -1190,11 +1187,16 @@ def _tagged_target(
     return target
 
 
-@njit(cache=True)
+@_njit_plain
 def _footprint_scan(
     kind: int,
-    sensor: _Sensor,
-    world: _World,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    prior: np.ndarray,
+    w: float,
+    s: float,
+    key: int,
     mu0: np.ndarray,
     sigma0: np.ndarray,
     it: int,
@@ -1208,32 +1210,30 @@ def _footprint_scan(
     bound: bool,
 ) -> tuple[int, float]:
     """(first row-major argmax, its objective) over F(cell, alt) ∩ R(cell, alt) of ρ − λ·d
-    just after a look at (cell, alt) on iteration ``it``'s drawn world, where every footprint
-    cell holds μ = prior + w(alt)·(Ỹ − prior), σ = σ_new(alt).
+    just after a look at (cell, alt) on iteration ``it``'s drawn world (key ``key``), where
+    every footprint cell holds μ = prior + w·(Ỹ − prior), σ = s (w = w(alt), s = σ_new(alt)).
 
     With ``bound`` the draw is replaced by its largest value μ0 + σ0·max N, which gives an
     upper bound of every iteration's objective there (w ≥ 0 and the score rises with μ).
     """
     ci = cell // cols
     cj = cell % cols
-    w = sensor.weight[alt]
-    s = sensor.sigma_new[alt]
     best = -np.inf
     target = cell
-    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
-        i = ci + sensor.off_di[k]
-        j = cj + sensor.off_dj[k]
+    for k in range(off_ptr[alt], off_ptr[alt + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
-        d = abs(sensor.off_di[k]) + abs(sensor.off_dj[k])
+        d = abs(off_di[k]) + abs(off_dj[k])
         if d > alt:
             continue
         idx = i * cols + j
         if bound:
             y = mu0[idx] + sigma0[idx] * NORMAL_MAX
         else:
-            y = mu0[idx] + sigma0[idx] * normal_at(world.key, it, idx, 0)
-        m = sensor.prior[idx] + w * (y - sensor.prior[idx])
+            y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
+        m = prior[idx] + w * (y - prior[idx])
         v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
         if v > best:
             best = v
@@ -1299,7 +1299,6 @@ def search_blackbox_local(
     sampled = world.sampled
     key = world.key
     tree = _new_tree(iterations, z, root)
-    sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     n_cells = rows * cols
     root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
     # rise[alt] bounds score − root score of every cell once the lowest sensing of the
@@ -1358,8 +1357,8 @@ def search_blackbox_local(
             cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             target = _tagged_target(
-                kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, sensor,
-                order, rise[alt], sampled, key, mu0, sigma0, it,
+                kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, prior,
+                refinement, weight, sigma_new, order, rise[alt], sampled, key, mu0, sigma0, it,
             )  # fmt: skip
             while alt > 0:
                 cell, moved = _greedy_step(cell, target, rows, cols)
@@ -1372,63 +1371,58 @@ def search_blackbox_local(
                         # still the root belief: this state's rollout is a function of (cell, alt)
                         n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                     continue  # nothing changes: the target stays the argmax (as when frozen)
-                if sampled:
-                    before = _tagged_score_drawn(
-                        kind, target, tag, base, root_score, sensor, coef, half_beta, key, mu0,
-                        sigma0, it,
-                    )  # fmt: skip
-                else:
-                    before = _tagged_score(
-                        kind, target, tag, base, root_score, sensor, coef, half_beta
-                    )
+                ta = max(tag[target] - base, 0)
+                before = _tagged_score(
+                    kind, ta, root_score[target], prior[target], refinement[target],
+                    mu0[target], sigma0[target], weight[ta], sigma_new[ta], sampled, key, it,
+                    target, coef, half_beta,
+                )  # fmt: skip
                 _tag_footprint(
                     tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
                 )
                 dirty = True
-                if sampled:
-                    after = _tagged_score_drawn(
-                        kind, target, tag, base, root_score, sensor, coef, half_beta, key, mu0,
-                        sigma0, it,
-                    )  # fmt: skip
-                else:
-                    after = _tagged_score(
-                        kind, target, tag, base, root_score, sensor, coef, half_beta
-                    )
-                if after >= before and sampled:
-                    # only footprint cells can overtake the target; scan them where they may
+                ta = max(tag[target] - base, 0)
+                after = _tagged_score(
+                    kind, ta, root_score[target], prior[target], refinement[target],
+                    mu0[target], sigma0[target], weight[ta], sigma_new[ta], sampled, key, it,
+                    target, coef, half_beta,
+                )  # fmt: skip
+                if after >= before:
+                    # only footprint cells can overtake the target (see _footprint_target)
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
                     fkey = alt * n_cells + cell
-                    if not ub_done[fkey]:
-                        ub_val[fkey] = _footprint_scan(
-                            kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
-                            coef, half_beta, True,
-                        )[1]  # fmt: skip
-                        ub_done[fkey] = True
-                    if ub_val[fkey] >= tv:
+                    if sampled:  # scan the footprint where its bound reaches the target
+                        if not ub_done[fkey]:
+                            ub_val[fkey] = _footprint_scan(
+                                kind, off_ptr, off_di, off_dj, prior, weight[alt],
+                                sigma_new[alt], key, mu0, sigma0, it, cell, alt, rows, cols, lam,
+                                coef, half_beta, True,
+                            )[1]  # fmt: skip
+                            ub_done[fkey] = True
+                        if ub_val[fkey] < tv:
+                            continue
                         fi, fv = _footprint_scan(
-                            kind, sensor, world, mu0, sigma0, it, cell, alt, rows, cols, lam,
-                            coef, half_beta, False,
+                            kind, off_ptr, off_di, off_dj, prior, weight[alt], sigma_new[alt],
+                            key, mu0, sigma0, it, cell, alt, rows, cols, lam, coef, half_beta,
+                            False,
                         )  # fmt: skip
-                        if fv > tv or (fv == tv and fi < target):
-                            target = fi
-                elif after >= before:
-                    # only footprint cells can overtake the target (see _footprint_target)
-                    fk = _footprint_best(
-                        kind, sensor, cell, alt, rows, cols, lam, coef, half_beta, fb_idx, fb_val
-                    )
-                    fi = fb_idx[fk]
-                    fv = fb_val[fk]
-                    ci = cell // cols
-                    cj = cell % cols
-                    tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
+                    else:
+                        _footprint_best(
+                            kind, off_ptr, off_di, off_dj, prior, refinement, weight[alt],
+                            sigma_new[alt], cell, alt, rows, cols, lam, coef, half_beta, fb_idx,
+                            fb_val,
+                        )  # fmt: skip
+                        fi = fb_idx[fkey]
+                        fv = fb_val[fkey]
                     if fv > tv or (fv == tv and fi < target):
                         target = fi
                 else:
                     target = _tagged_target(
                         kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
-                        sensor, order, rise[alt], sampled, key, mu0, sigma0, it,
+                        prior, refinement, weight, sigma_new, order, rise[alt], sampled, key,
+                        mu0, sigma0, it,
                     )  # fmt: skip
         _memorise(memo, n_pre, cell, lateral)
         value = _world_value(world, truth, mu0, sigma0, cell, it)

@@ -219,6 +219,70 @@ def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
         np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
 
 
+def test_lazy_root_order_is_the_stable_sort():
+    # the heap of _root_scores popped by _nth_best gives argsort(−score, stable) exactly:
+    # integer scores (many ties, ties by index), −inf cells, reads in any order
+    from touchdown.mcts import search
+
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        n = int(rng.integers(1, 400))
+        mu = rng.integers(-4, 5, n).astype(float) if trial % 2 else rng.normal(0, 3, n)
+        mu[rng.random(n) < 0.05] = -np.inf
+        sigma = np.full(n, 2.0)
+        score, heap, order, state = search._root_scores(search.KIND_MEAN, mu, sigma, 0.0, 0.25)
+        expected = np.argsort(-score, kind="mergesort")
+        reads = rng.permutation(n)[: int(rng.integers(1, n + 1))]
+        for k in reads:
+            assert search._nth_best(score, heap, order, state, int(k)) == expected[k], trial
+        assert state[0] == max(reads) + 1  # the heap was popped only as far as was read
+
+
+@pytest.mark.parametrize("kind", ["mean", "cvar", "entropic-cell"])
+def test_rise_bound_covers_every_cells_rise(kind):
+    # _rise_bounds against the per-cell maximum of score − root score over the altitudes at
+    # and above alt, on sensed (non-pristine) beliefs, true and drawn worlds
+    from touchdown import kernels
+    from touchdown.mcts import search
+
+    rng = np.random.default_rng(12)
+    code = kernels.SCORE_KINDS[kind]
+    coef = kernels.linear_coefficient(kind, 0.8)
+    for trial in range(40):
+        n, z = int(rng.integers(1, 60)), int(rng.integers(2, 25))
+        prior, refinement = rng.normal(0, 3, n), rng.normal(0, 5, n)
+        weight = np.sort(rng.random(z + 1))[::-1].copy()
+        weight[rng.random(z + 1) < 0.2] = 0.0
+        sigma_new = 5.0 * (1.0 - weight)
+        skip = weight == 0.0
+        seen = rng.random(n) < (0.5 if trial % 2 else 0.0)  # even trials: the pristine prior
+        mu0 = np.where(seen, prior + 0.3 * refinement, prior)
+        sigma0 = np.where(seen, rng.uniform(1, 5, n), 5.0)
+        root = np.array(
+            [
+                kernels.cell_score(code, m, s, coef, 0.25, 0.0)
+                for m, s in zip(mu0, sigma0, strict=True)
+            ]
+        )
+        for sampled in (False, True):
+            rise = search._rise_bounds(
+                code, mu0, sigma0, prior, refinement, root, weight, sigma_new, skip, z, sampled,
+                coef, 0.25,
+            )  # fmt: skip
+            delta = mu0 + sigma0 * search.NORMAL_MAX - prior if sampled else refinement
+            exact = 0.0
+            for a in range(z - 1, 0, -1):
+                if not skip[a]:
+                    m = prior + weight[a] * delta
+                    score = np.array(
+                        [kernels.cell_score(code, v, sigma_new[a], coef, 0.25, 0.0) for v in m]
+                    )
+                    exact = max(exact, float(np.max(score - root)))
+                assert rise[a] >= exact, (trial, sampled, a)
+                if not seen.any():  # on the prior the two maxima are the per-cell one
+                    assert rise[a] <= exact + 1e-6 * (1.0 + np.abs(delta).max() + 10.0), trial
+
+
 def test_bounded_rollout_target_is_the_plain_scan():
     # the row-bounded target search of search_frozen against the plain diamond scan, with
     # integer scores (many ties), −inf and NaN cells, λ = 0 and λ > 0

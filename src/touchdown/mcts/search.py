@@ -540,17 +540,67 @@ class _Sensor(NamedTuple):
     skip: np.ndarray
 
 
+@_njit_plain
+def _ranks_before(score: np.ndarray, a: int, b: int) -> bool:
+    """Whether cell ``a`` comes before ``b`` in decreasing score, ties by index (the stable
+    order of ``argsort(-score)``).
+    """
+    return score[a] > score[b] or (score[a] == score[b] and a < b)
+
+
+@_njit_plain
+def _sift_down(heap: np.ndarray, n: int, i: int, score: np.ndarray) -> None:
+    """Restore the heap property of ``heap[:n]`` below position ``i`` (best cell on top)."""
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            return
+        if c + 1 < n and _ranks_before(score, heap[c + 1], heap[c]):
+            c += 1
+        if not _ranks_before(score, heap[c], heap[i]):
+            return
+        heap[i], heap[c] = heap[c], heap[i]
+        i = c
+
+
 @njit(cache=True)
 def _root_scores(
     kind: int, mu0: np.ndarray, sigma0: np.ndarray, coef: float, half_beta: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """(score of every cell on the root belief, cells in decreasing score, stable) of a
-    cell-local score.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(score of every cell on the root belief, heap, order, state) of a cell-local score.
+
+    The cells in decreasing score, ties by index, are produced lazily (:func:`_nth_best`): a
+    heap is built in linear time and ``order`` filled as far as the search reads it, so a
+    decision on a large grid does not sort the whole grid. ``state`` is [cells in ``order``,
+    cells left in the heap].
     """
-    root_score = np.empty(mu0.shape[0], dtype=np.float64)
-    for idx in range(mu0.shape[0]):
+    n = mu0.shape[0]
+    root_score = np.empty(n, dtype=np.float64)
+    for idx in range(n):
         root_score[idx] = _cell_score(kind, mu0[idx], sigma0[idx], coef, half_beta, 0.0)
-    return root_score, np.argsort(-root_score, kind="mergesort")
+    heap = np.arange(n)
+    for i in range(n // 2 - 1, -1, -1):
+        _sift_down(heap, n, i, root_score)
+    state = np.zeros(2, dtype=np.int64)
+    state[1] = n
+    return root_score, heap, np.empty(n, dtype=np.int64), state
+
+
+@_njit_plain
+def _nth_best(
+    score: np.ndarray, heap: np.ndarray, order: np.ndarray, state: np.ndarray, k: int
+) -> int:
+    """The ``k``-th cell (from 0, k < cells) in decreasing root score, ties by index, popping
+    the heap of :func:`_root_scores` as far as needed.
+    """
+    while state[0] <= k:
+        n = state[1] - 1
+        order[state[0]] = heap[0]
+        heap[0] = heap[n]
+        state[1] = n
+        _sift_down(heap, n, 0, score)
+        state[0] += 1
+    return order[k]
 
 
 class _Edits(NamedTuple):
@@ -586,14 +636,17 @@ def _sorted_target(
     coef: float,
     half_beta: float,
     root_score: np.ndarray,
+    heap: np.ndarray,
     order: np.ndarray,
+    state: np.ndarray,
     edits: _Edits,
 ) -> int:
     """:func:`_belief_target` for a cell-local score, without scanning the whole reachable set.
 
     Cells changed in this iteration are scored on the current belief; every other cell still
-    has its root score, and those are visited in decreasing root score (``order``), stopping
-    once a root score falls below the best objective (objective ≤ score since λ·d ≥ 0).
+    has its root score, and those are visited in decreasing root score (:func:`_nth_best`),
+    stopping once a root score falls below the best objective (objective ≤ score since
+    λ·d ≥ 0).
     """
     ci = cell // cols
     cj = cell % cols
@@ -610,7 +663,7 @@ def _sorted_target(
             best = v
             target = idx
     for k in range(order.shape[0]):
-        idx = order[k]
+        idx = _nth_best(root_score, heap, order, state, k)
         if root_score[idx] < best:
             break
         if edits.stamp[idx] == it:
@@ -963,7 +1016,7 @@ def search_blackbox(
         np.zeros(2, dtype=np.int64),
     )
     local = kind < KIND_ENTROPIC_MAX
-    root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
+    root_score, heap, order, state = _root_scores(kind, mu0, sigma0, coef, half_beta)
     memo = _new_memo(z, n_cells, iterations)
     memoise = not world.sampled and not world.gaussian
     for it in range(iterations):
@@ -998,8 +1051,8 @@ def search_blackbox(
         if alt > 0:
             if local:
                 target = _sorted_target(
-                    kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score, order,
-                    edits,
+                    kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score, heap,
+                    order, state, edits,
                 )  # fmt: skip
             else:
                 target = _belief_target(
@@ -1031,7 +1084,7 @@ def search_blackbox(
                     else:
                         target = _sorted_target(
                             kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score,
-                            order, edits,
+                            heap, order, state, edits,
                         )  # fmt: skip
                 else:
                     target = _belief_target(
@@ -1124,7 +1177,9 @@ def _tagged_target(
     refinement: np.ndarray,
     weight: np.ndarray,
     sigma_new: np.ndarray,
+    heap: np.ndarray,
     order: np.ndarray,
+    state: np.ndarray,
     bound: float,
     sampled: bool,
     key: int,
@@ -1148,7 +1203,7 @@ def _tagged_target(
     if limit < n:
         n = limit
     for k in range(n):
-        idx = order[k]
+        idx = _nth_best(root_score, heap, order, state, k)
         if root_score[idx] + bound < best:
             if target < 0:
                 return cell
@@ -1242,6 +1297,53 @@ def _footprint_scan(
 
 
 @njit(cache=True)
+def _rise_bounds(
+    kind: int,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    root_score: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    skip: np.ndarray,
+    z: int,
+    sampled: bool,
+    coef: float,
+    half_beta: float,
+) -> np.ndarray:
+    """``[z + 1]``: rise[alt] bounds score − root score r of every cell once the lowest
+    sensing of an iteration of :func:`search_blackbox_local` is at alt (0 above every sensing).
+
+    A footprint sensed at a ≥ alt holds m = p + w(a)·δ and σ_new(a) (p prior, δ = Δ, or
+    Ỹ − p on a drawn world, at most μ0 + σ0·max N − p), and a cell-local score is m − c(σ),
+    so score − r = (1 − w)(p − r) + w(p + δ − r) − c(σ_new(a)) ≤ (1 − w)·max(p − r) +
+    w·max(p + δ − r) − c(σ_new(a)) for w in [0, 1]: two maxima over the grid, not a pass per
+    altitude. The relative margin covers the rounding.
+    """
+    low = -np.inf
+    high = -np.inf
+    scale = 0.0
+    for idx in range(prior.shape[0]):
+        p = prior[idx]
+        r = root_score[idx]
+        d = (mu0[idx] + sigma0[idx] * NORMAL_MAX) - p if sampled else refinement[idx]
+        low = max(low, p - r)
+        high = max(high, p + d - r)
+        scale = max(scale, abs(p) + abs(d) + abs(r))
+    rise = np.zeros(z + 1, dtype=np.float64)
+    top = 0.0
+    for a in range(z - 1, 0, -1):
+        if not skip[a]:
+            w = weight[a]
+            c_a = _cell_score(kind, 0.0, sigma_new[a], coef, half_beta, 0.0)
+            top = max(top, (1.0 - w) * low + w * high + c_a)
+            top = top + 1e-9 * (1.0 + top + scale)
+        rise[a] = top
+    return rise
+
+
+@njit(cache=True)
 def search_blackbox_local(
     mu0: np.ndarray,
     sigma0: np.ndarray,
@@ -1300,31 +1402,20 @@ def search_blackbox_local(
     key = world.key
     tree = _new_tree(iterations, z, root)
     n_cells = rows * cols
-    root_score, order = _root_scores(kind, mu0, sigma0, coef, half_beta)
-    # rise[alt] bounds score − root score of every cell once the lowest sensing of the
-    # iteration is at alt (a footprint sensed at a ≥ alt holds prior + w(a)·Δ, σ_new(a));
-    # the relative margin covers the rounding of root score + rise
-    rise = np.zeros(z + 1, dtype=np.float64)
-    top = 0.0
-    for a in range(z - 1, 0, -1):
-        if not skip[a]:
-            w = weight[a]
-            s_a = sigma_new[a]
-            for idx in range(n_cells):
-                if sampled:
-                    y = mu0[idx] + sigma0[idx] * NORMAL_MAX
-                    m = prior[idx] + w * (y - prior[idx])
-                else:
-                    m = prior[idx] + w * refinement[idx]
-                top = max(top, _cell_score(kind, m, s_a, coef, half_beta, 0.0) - root_score[idx])
-            top = top + 1e-9 * (1.0 + top)
-        rise[a] = top
+    root_score, heap, order, state = _root_scores(kind, mu0, sigma0, coef, half_beta)
+    rise = _rise_bounds(
+        kind, mu0, sigma0, prior, refinement, root_score, weight, sigma_new, skip, z, sampled,
+        coef, half_beta,
+    )  # fmt: skip
     stride = z + 1
     tag = np.zeros(n_cells, dtype=np.int64)
     memo = _new_memo(z, n_cells, iterations)
-    if sampled:  # footprint bounds of this root belief, per (cell, alt), filled lazily
-        ub_done = np.zeros((z + 1) * n_cells, dtype=np.bool_)
-        ub_val = np.empty((z + 1) * n_cells, dtype=np.float64)
+    # footprint bounds of this root belief (drawn worlds), per (cell, alt) key, filled lazily
+    # in a table sized to the looks of the search, as the memo is
+    ub_slots = _table_size(iterations * z, (z + 1) * n_cells) if sampled else 1
+    ub_key = np.full(ub_slots, -1, dtype=np.int64)
+    ub_val = np.empty(ub_slots, dtype=np.float64)
+    ub_dense = ub_slots == (z + 1) * n_cells
     for it in range(iterations):
         base = it * stride
         node = 0
@@ -1358,7 +1449,8 @@ def search_blackbox_local(
         if alt > 0:
             target = _tagged_target(
                 kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score, prior,
-                refinement, weight, sigma_new, order, rise[alt], sampled, key, mu0, sigma0, it,
+                refinement, weight, sigma_new, heap, order, state, rise[alt], sampled, key, mu0,
+                sigma0, it,
             )  # fmt: skip
             while alt > 0:
                 cell, moved = _greedy_step(cell, target, rows, cols)
@@ -1394,14 +1486,15 @@ def search_blackbox_local(
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))
                     fkey = alt * n_cells + cell
                     if sampled:  # scan the footprint where its bound reaches the target
-                        if not ub_done[fkey]:
-                            ub_val[fkey] = _footprint_scan(
+                        slot = _slot(ub_key, ub_dense, fkey)
+                        if ub_key[slot] != fkey:
+                            ub_key[slot] = fkey
+                            ub_val[slot] = _footprint_scan(
                                 kind, off_ptr, off_di, off_dj, prior, weight[alt],
                                 sigma_new[alt], key, mu0, sigma0, it, cell, alt, rows, cols, lam,
                                 coef, half_beta, True,
                             )[1]  # fmt: skip
-                            ub_done[fkey] = True
-                        if ub_val[fkey] < tv:
+                        if ub_val[slot] < tv:
                             continue
                         fi, fv = _footprint_scan(
                             kind, off_ptr, off_di, off_dj, prior, weight[alt], sigma_new[alt],
@@ -1421,8 +1514,8 @@ def search_blackbox_local(
                 else:
                     target = _tagged_target(
                         kind, cell, alt, rows, cols, lam, coef, half_beta, tag, base, root_score,
-                        prior, refinement, weight, sigma_new, order, rise[alt], sampled, key,
-                        mu0, sigma0, it,
+                        prior, refinement, weight, sigma_new, heap, order, state, rise[alt],
+                        sampled, key, mu0, sigma0, it,
                     )  # fmt: skip
         _memorise(memo, n_pre, cell, lateral)
         value = _world_value(world, truth, mu0, sigma0, cell, it)

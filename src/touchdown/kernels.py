@@ -8,6 +8,8 @@ flat indices. Each piece has a plain twin in the model (:mod:`touchdown.grid`,
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 from numba import njit
 
@@ -15,6 +17,11 @@ from touchdown import numba_cache
 from touchdown.scores import cvar_coefficient, evar_coefficient
 
 numba_cache.refresh()  # before anything below is compiled or loaded from the cache
+
+#: ``njit`` without reference counting, for helpers that allocate no array: numba increments
+#: and decrements the count of every array a call binds (atomic operations, ≈ 10 ns a pair),
+#: which in a helper called per cell or per step can cost more than its arithmetic.
+njit_plain = cast(Any, njit)(cache=True, _nrt=False)
 
 #: Action displacements in model §1 order: up, down, left, right, none.
 DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)
@@ -180,3 +187,82 @@ def _pairwise_block(a: np.ndarray, lo: int, n: int) -> float:
         res += a[lo + i]
         i += 1
     return res
+
+
+@njit_plain
+def frozen_target(score: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float) -> int:
+    """First row-major argmax over R(cell, alt) of score − λ·d (§5)."""
+    ci = cell // cols
+    cj = cell % cols
+    best = -np.inf
+    target = cell
+    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
+        di = abs(i - ci)
+        rem = alt - di
+        base = i * cols
+        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+            v = score[base + j] - lam * float(di + abs(j - cj))
+            if v > best:
+                best = v
+                target = base + j
+    return target
+
+
+@njit(cache=True)
+def row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> np.ndarray:
+    """``[rows]`` max of ``score`` over each row of R(root, z)'s bounding window (−inf
+    elsewhere): every (cell, alt) of a search from (root, z) targets inside that window.
+    """
+    ri = root // cols
+    rj = root % cols
+    j0 = max(rj - z, 0)
+    j1 = min(rj + z, cols - 1)
+    out = np.full(rows, -np.inf)
+    for i in range(max(ri - z, 0), min(ri + z, rows - 1) + 1):
+        m = -np.inf
+        base = i * cols
+        for j in range(j0, j1 + 1):
+            v = score[base + j]
+            if v > m:
+                m = v
+        out[i] = m
+    return out
+
+
+@njit_plain
+def bounded_target(
+    score: np.ndarray, row_max: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float
+) -> int:
+    """:func:`frozen_target` with rows skipped by a bound (λ ≥ 0): no cell of row i beats
+    ``row_max[i] − λ·|i − ci|`` (the same rounded operations, monotone), so a row whose bound
+    is below the best so far is skipped. The row of the highest bound is scanned first to
+    start with a good best; ties then go to the first cell in row-major order, as there.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    i0 = max(ci - alt, 0)
+    i1 = min(ci + alt, rows - 1)
+    seed = ci
+    seed_bound = -np.inf
+    for i in range(i0, i1 + 1):
+        b = row_max[i] - lam * float(abs(i - ci))
+        if b > seed_bound:
+            seed_bound = b
+            seed = i
+    best = -np.inf
+    target = cell
+    for i in (seed, -1):
+        lo, hi = (seed, seed) if i >= 0 else (i0, i1)
+        for r in range(lo, hi + 1):
+            di = abs(r - ci)
+            if row_max[r] - lam * float(di) < best:
+                continue
+            rem = alt - di
+            base = r * cols
+            for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
+                v = score[base + j] - lam * float(di + abs(j - cj))
+                c = base + j
+                if v > best or (v == best and best > -np.inf and c < target):
+                    best = v
+                    target = c
+    return target

@@ -28,9 +28,11 @@ from touchdown.kernels import (
     KIND_ENTROPIC_MEAN,
     KIND_ENTROPIC_MIN,
     NONE,
+    bounded_target,
     cell_score,
     move,
     pairwise_sum,
+    row_bounds,
     step_toward,
 )
 
@@ -372,6 +374,32 @@ def _plan(
 
 
 @njit(cache=True)
+def _frozen_scores(
+    kind: int,
+    mu: np.ndarray,
+    sigma_noise: float,
+    coef: float,
+    half_beta: float,
+    frozen: np.ndarray,
+) -> bool:
+    """The pristine belief's score of every cell into ``frozen`` (σ = σ_noise, σ_ref as
+    :func:`_plan` takes it there); whether every score is finite (else the plain scan
+    decides, with its first-NaN rule).
+    """
+    ref = 0.0
+    if kind == KIND_ENTROPIC_MAX:
+        ref = max(0.0, sigma_noise)
+    elif kind == KIND_ENTROPIC_MIN:
+        ref = sigma_noise
+    for c in range(mu.shape[0]):
+        v = cell_score(kind, mu[c], sigma_noise, coef, half_beta, ref)
+        if not math.isfinite(v):
+            return False
+        frozen[c] = v
+    return True
+
+
+@njit(cache=True)
 def run_block(
     mode: int,
     kind: int,
@@ -448,6 +476,14 @@ def run_block(
     window = np.empty((2 * half.max() + 3) ** 2, dtype=np.float64)
     gains = np.zeros(5, dtype=np.float64)
     use_gain = explore and lam_explore != 0.0
+    # Above z_upd the belief is the prior (σ = σ_noise) and no gain is added, so a planner
+    # whose score does not depend on R_t (cell-local, or entropic-max/-min with σ_ref =
+    # σ_noise there) targets by one fixed score map: scored once per episode, its targets
+    # are found with rows skipped by their maxima (bounded_target, the same first row-major
+    # argmax when every score is finite).
+    frozen_ok = mode == MODE_PLANNER and kind != KIND_ENTROPIC_MEAN and travel >= 0.0
+    frozen = np.empty(n_cells, dtype=np.float64)
+    row_max = np.full(rows, -np.inf)
     for g in range(n_grids):
         cell = start
         lateral = 0
@@ -462,6 +498,10 @@ def run_block(
             mu[:] = prior[g]
             sigma[:] = sigma_noise
             pristine = True
+            frozen_ready = frozen_ok and z0 > z_upd
+            if frozen_ready:
+                frozen_ready = _frozen_scores(kind, mu, sigma_noise, coef, half_beta, frozen)
+                row_max = row_bounds(frozen, start, z0, rows, cols)
             for z in range(z0, 0, -1):
                 if z <= z_upd:
                     pristine = False
@@ -475,10 +515,13 @@ def run_block(
                         sensor, mu, sigma, cell, z, rows, cols, off_ptr, off_di, off_dj, half,
                         sigma_noise, sigma_new, variance, gains, window, buf,
                     )  # fmt: skip
-                target = _plan(
-                    mode, kind, mu, sigma, prior[g], cell, z, rows, cols, travel, coef,
-                    half_beta, sigma_noise, pristine, lam_explore, add_gain, gains, buf,
-                )  # fmt: skip
+                if pristine and frozen_ready and not add_gain:
+                    target = bounded_target(frozen, row_max, cell, z, rows, cols, travel)
+                else:
+                    target = _plan(
+                        mode, kind, mu, sigma, prior[g], cell, z, rows, cols, travel, coef,
+                        half_beta, sigma_noise, pristine, lam_explore, add_gain, gains, buf,
+                    )  # fmt: skip
                 a = step_toward(cell, target, rows, cols)
                 if a != NONE:
                     lateral += 1

@@ -33,7 +33,7 @@ a pair), which had cost ``mcts-belief`` more than half of its decision time.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple, cast
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -45,10 +45,14 @@ from touchdown.kernels import (  # noqa: F401  (KIND_* are the kinds callers pas
     KIND_ENTROPIC_MIN,
     KIND_LINEAR,
     KIND_MEAN,
+    njit_plain,
 )
 from touchdown.kernels import NONE as _NONE
+from touchdown.kernels import bounded_target as _bounded_target
 from touchdown.kernels import cell_score as _cell_score
+from touchdown.kernels import frozen_target as _frozen_target
 from touchdown.kernels import move as _move
+from touchdown.kernels import row_bounds as _row_bounds
 from touchdown.kernels import step_toward as _step_toward
 from touchdown.mcts.rng import NORMAL_TABLE, normal_at
 
@@ -56,86 +60,7 @@ from touchdown.mcts.rng import NORMAL_TABLE, normal_at
 NORMAL_MAX = float(NORMAL_TABLE.max())
 
 #: ``njit`` without reference counting, for helpers that allocate no array (module docstring).
-_njit_plain = cast(Any, njit)(cache=True, _nrt=False)
-
-
-@_njit_plain
-def _frozen_target(score: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float) -> int:
-    """First row-major argmax over R(cell, alt) of score − λ·d (§5)."""
-    ci = cell // cols
-    cj = cell % cols
-    best = -np.inf
-    target = cell
-    for i in range(max(ci - alt, 0), min(ci + alt, rows - 1) + 1):
-        di = abs(i - ci)
-        rem = alt - di
-        base = i * cols
-        for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
-            v = score[base + j] - lam * float(di + abs(j - cj))
-            if v > best:
-                best = v
-                target = base + j
-    return target
-
-
-@njit(cache=True)
-def _row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> np.ndarray:
-    """``[rows]`` max of ``score`` over each row of R(root, z)'s bounding window (−inf
-    elsewhere): every (cell, alt) of a search from (root, z) targets inside that window.
-    """
-    ri = root // cols
-    rj = root % cols
-    j0 = max(rj - z, 0)
-    j1 = min(rj + z, cols - 1)
-    out = np.full(rows, -np.inf)
-    for i in range(max(ri - z, 0), min(ri + z, rows - 1) + 1):
-        m = -np.inf
-        base = i * cols
-        for j in range(j0, j1 + 1):
-            v = score[base + j]
-            if v > m:
-                m = v
-        out[i] = m
-    return out
-
-
-@_njit_plain
-def _bounded_target(
-    score: np.ndarray, row_max: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float
-) -> int:
-    """:func:`_frozen_target` with rows skipped by a bound (λ ≥ 0): no cell of row i beats
-    ``row_max[i] − λ·|i − ci|`` (the same rounded operations, monotone), so a row whose bound
-    is below the best so far is skipped. The row of the highest bound is scanned first to
-    start with a good best; ties then go to the first cell in row-major order, as there.
-    """
-    ci = cell // cols
-    cj = cell % cols
-    i0 = max(ci - alt, 0)
-    i1 = min(ci + alt, rows - 1)
-    seed = ci
-    seed_bound = -np.inf
-    for i in range(i0, i1 + 1):
-        b = row_max[i] - lam * float(abs(i - ci))
-        if b > seed_bound:
-            seed_bound = b
-            seed = i
-    best = -np.inf
-    target = cell
-    for i in (seed, -1):
-        lo, hi = (seed, seed) if i >= 0 else (i0, i1)
-        for r in range(lo, hi + 1):
-            di = abs(r - ci)
-            if row_max[r] - lam * float(di) < best:
-                continue
-            rem = alt - di
-            base = r * cols
-            for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
-                v = score[base + j] - lam * float(di + abs(j - cj))
-                c = base + j
-                if v > best or (v == best and best > -np.inf and c < target):
-                    best = v
-                    target = c
-    return target
+_njit_plain = njit_plain
 
 
 @njit(cache=True)

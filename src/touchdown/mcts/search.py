@@ -1059,6 +1059,35 @@ def _tagged_score(
 
 
 @_njit_plain
+def _cell_tagged_score(
+    kind: int,
+    idx: int,
+    tag: np.ndarray,
+    base: int,
+    root_score: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    weight: np.ndarray,
+    sigma_new: np.ndarray,
+    sampled: bool,
+    key: int,
+    it: int,
+    coef: float,
+    half_beta: float,
+) -> float:
+    """:func:`_tagged_score` of cell ``idx``, read off its tag (``base + alt`` when sensed
+    in this iteration at ``alt``) and the arrays of :func:`search_blackbox_local`.
+    """
+    a = max(tag[idx] - base, 0)
+    return _tagged_score(
+        kind, a, root_score[idx], prior[idx], refinement[idx], mu0[idx], sigma0[idx],
+        weight[a], sigma_new[a], sampled, key, it, idx, coef, half_beta,
+    )  # fmt: skip
+
+
+@_njit_plain
 def _tag_footprint(
     tag: np.ndarray,
     code: int,
@@ -1136,10 +1165,9 @@ def _tagged_target(
         d = abs(idx // cols - ci) + abs(idx % cols - cj)
         if d > alt:
             continue
-        a = max(tag[idx] - base, 0)
-        s = _tagged_score(
-            kind, a, root_score[idx], prior[idx], refinement[idx], mu0[idx], sigma0[idx],
-            weight[a], sigma_new[a], sampled, key, it, idx, coef, half_beta,
+        s = _cell_tagged_score(
+            kind, idx, tag, base, root_score, prior, refinement, mu0, sigma0, weight, sigma_new,
+            sampled, key, it, coef, half_beta,
         )  # fmt: skip
         v = s - lam * float(d)
         if v > best or (v == best and idx < target):
@@ -1155,10 +1183,9 @@ def _tagged_target(
         row = i * cols
         for j in range(max(cj - rem, 0), min(cj + rem, cols - 1) + 1):
             idx = row + j
-            a = max(tag[idx] - base, 0)
-            s = _tagged_score(
-                kind, a, root_score[idx], prior[idx], refinement[idx], mu0[idx], sigma0[idx],
-                weight[a], sigma_new[a], sampled, key, it, idx, coef, half_beta,
+            s = _cell_tagged_score(
+                kind, idx, tag, base, root_score, prior, refinement, mu0, sigma0, weight,
+                sigma_new, sampled, key, it, coef, half_beta,
             )  # fmt: skip
             v = s - lam * float(di + abs(j - cj))
             if v > best:
@@ -1388,21 +1415,17 @@ def search_blackbox_local(
                         # still the root belief: this state's rollout is a function of (cell, alt)
                         n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                     continue  # nothing changes: the target stays the argmax (as when frozen)
-                ta = max(tag[target] - base, 0)
-                before = _tagged_score(
-                    kind, ta, root_score[target], prior[target], refinement[target],
-                    mu0[target], sigma0[target], weight[ta], sigma_new[ta], sampled, key, it,
-                    target, coef, half_beta,
+                before = _cell_tagged_score(
+                    kind, target, tag, base, root_score, prior, refinement, mu0, sigma0, weight,
+                    sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 _tag_footprint(
                     tag, base + alt, cell, alt, rows, cols, span_ptr, span_di, span_lo, span_hi
                 )
                 dirty = True
-                ta = max(tag[target] - base, 0)
-                after = _tagged_score(
-                    kind, ta, root_score[target], prior[target], refinement[target],
-                    mu0[target], sigma0[target], weight[ta], sigma_new[ta], sampled, key, it,
-                    target, coef, half_beta,
+                after = _cell_tagged_score(
+                    kind, target, tag, base, root_score, prior, refinement, mu0, sigma0, weight,
+                    sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 if after >= before:
                     # only footprint cells can overtake the target (see _footprint_target)

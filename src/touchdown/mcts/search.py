@@ -14,9 +14,10 @@ the root's choice) and the greedy rollout step:
   objective rises by λ_travel per step and no other cell's rises more), so a rollout is one
   argmax over the reachable set, memoised per (cell, altitude).
 - :func:`search_blackbox` — the belief is sensed (§3, with the true refinement) after every
-  simulated step; a working copy of the root belief is edited in place and restored from an
-  undo log at the end of each iteration. With a cell-local score only footprint cells change
-  their score, so the rollout target is updated from the footprint alone.
+  simulated step; a working copy of the root belief is edited in place, the cells an
+  iteration changed are listed, and they are reset to the root belief when it ends. With a
+  cell-local score only footprint cells change their score, so the rollout target is updated
+  from the footprint alone, while the look writes it.
 - :func:`search_blackbox_local` — the same search for a cell-local score on a descent, where
   a sensed cell's belief is fixed by the lowest altitude that sensed it: the belief is kept
   lazily as one altitude tag per cell (no undo log), the footprint's best cell is cached per
@@ -532,20 +533,17 @@ class _Edits(NamedTuple):
     """The changes to the working belief of :func:`search_blackbox` in one iteration.
 
     Attributes:
-        log_idx: Cell of each undo-log entry, in the order written.
-        log_mu: μ of that cell before the entry's sensing.
-        log_sigma: σ of that cell before the entry's sensing.
         stamp: ``[rows * cols]`` the last iteration that changed each cell (−1: none).
-        changed: ``[rows * cols]`` the cells changed in this iteration, first change first.
+        changed: ``[rows * cols]`` the cells changed in this iteration, first change first
+            (the iteration ends by restoring them to the root belief μ0, σ0).
+        draw: ``[rows * cols]`` Ỹ of the cells changed in this iteration, on a drawn world.
         counter: ``[2]`` cells in ``changed``, and the iteration.
 
     """
 
-    log_idx: np.ndarray
-    log_mu: np.ndarray
-    log_sigma: np.ndarray
     stamp: np.ndarray
     changed: np.ndarray
+    draw: np.ndarray
     counter: np.ndarray
 
 
@@ -606,60 +604,14 @@ def _sorted_target(
 
 
 @_njit_plain
-def _sense(
-    mu: np.ndarray,
-    sigma: np.ndarray,
-    sensor: _Sensor,
-    edits: _Edits,
-    n_log: int,
-    cell: int,
-    alt: int,
-    rows: int,
-    cols: int,
-) -> int:
-    """§3 sensing at (cell, alt) with the true refinement, logging every changed cell.
-
-    ``sensor.skip[alt]`` marks altitudes known to change nothing (w = 0 on a belief that is
-    still the prior, see :func:`search_blackbox`). A cell changed for the first time in
-    iteration ``edits.counter[1]`` gets that stamp and is appended to ``edits.changed``
-    (``edits.counter[0]`` entries). Returns the new length of the undo log.
-    """
-    if sensor.skip[alt]:
-        return n_log
-    ci = cell // cols
-    cj = cell % cols
-    w = sensor.weight[alt]
-    s_new = sensor.sigma_new[alt]
-    counter = edits.counter
-    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
-        i = ci + sensor.off_di[k]
-        j = cj + sensor.off_dj[k]
-        if i < 0 or i >= rows or j < 0 or j >= cols:
-            continue
-        idx = i * cols + j
-        m = sensor.prior[idx] + w * sensor.refinement[idx]
-        s = min(sigma[idx], s_new)
-        if m != mu[idx] or s != sigma[idx]:
-            if edits.stamp[idx] != counter[1]:
-                edits.stamp[idx] = counter[1]
-                edits.changed[counter[0]] = idx
-                counter[0] += 1
-            edits.log_idx[n_log] = idx
-            edits.log_mu[n_log] = mu[idx]
-            edits.log_sigma[n_log] = sigma[idx]
-            n_log += 1
-            mu[idx] = m
-            sigma[idx] = s
-    return n_log
-
-
-@_njit_plain
-def _undo(mu: np.ndarray, sigma: np.ndarray, edits: _Edits, n_log: int) -> None:
-    """Restore the working belief from the first ``n_log`` undo-log entries, latest first."""
-    for k in range(n_log - 1, -1, -1):
-        idx = edits.log_idx[k]
-        mu[idx] = edits.log_mu[k]
-        sigma[idx] = edits.log_sigma[k]
+def _restore(
+    mu: np.ndarray, sigma: np.ndarray, mu0: np.ndarray, sigma0: np.ndarray, edits: _Edits
+) -> None:
+    """Put the cells the iteration changed back to the root belief (μ0, σ0)."""
+    for k in range(edits.counter[0]):
+        idx = edits.changed[k]
+        mu[idx] = mu0[idx]
+        sigma[idx] = sigma0[idx]
 
 
 class _World(NamedTuple):
@@ -704,22 +656,34 @@ def _look(
     mu0: np.ndarray,
     sigma0: np.ndarray,
     edits: _Edits,
-    n_log: int,
     cell: int,
     alt: int,
     rows: int,
     cols: int,
-) -> int:
-    """A simulated look at (cell, alt) on the iteration's world, logged as :func:`_sense` logs.
+    local: bool,
+    kind: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+) -> tuple[int, float]:
+    """A simulated look at (cell, alt) on the iteration's world; every cell it changes is
+    noted in ``edits`` (stamped and listed on its first change of the iteration).
 
-    Designed (§3) on a drawn world: μ ← prior + w·(Ỹ − prior), σ ← min(σ, σ_new). Gaussian
-    (§10): o = Ỹ + s·ε with ε drawn fresh for (iteration, cell, alt), then the Kalman update
-    in the floating-point order of :class:`touchdown.sensors.GaussianSensor`.
+    Designed (§3): μ ← prior + w·Δ on the true world, μ ← prior + w·(Ỹ − prior) on a drawn
+    one, σ ← min(σ, σ_new). Gaussian (§10): o = Ỹ + s·ε with ε drawn fresh for (iteration,
+    cell, alt), then the Kalman update in the floating-point order of
+    :class:`touchdown.sensors.GaussianSensor`. Ỹ of a drawn world is drawn once per iteration
+    and cell (kept in ``edits.draw``).
+
+    Returns, for a cell-local score (``local``), the best of the changed cells in
+    R(cell, alt) by ρ − λ·d, ties to the lower index, as (cell, objective); (−1, −inf)
+    otherwise or when none changed. Only those cells can overtake a target whose score did
+    not drop: every other cell's objective rose by at most λ (see :func:`search_blackbox`).
     """
-    if not world.sampled and not world.gaussian:
-        return _sense(mu, sigma, sensor, edits, n_log, cell, alt, rows, cols)
+    best_idx = -1
+    best = -np.inf
     if sensor.skip[alt]:
-        return n_log
+        return best_idx, best
     it = edits.counter[1]
     ci = cell // cols
     cj = cell % cols
@@ -730,75 +694,51 @@ def _look(
     sampled = world.sampled
     gaussian = world.gaussian
     key = world.key
-    counter = edits.counter
+    stamp = edits.stamp
+    n_changed = edits.counter[0]
     for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
-        i = ci + sensor.off_di[k]
-        j = cj + sensor.off_dj[k]
+        di = sensor.off_di[k]
+        dj = sensor.off_dj[k]
+        i = ci + di
+        j = cj + dj
         if i < 0 or i >= rows or j < 0 or j >= cols:
             continue
         idx = i * cols + j
-        if sampled:
+        fresh = stamp[idx] != it
+        if not sampled:
+            y = truth[idx]
+        elif fresh:
             y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
         else:
-            y = truth[idx]
+            y = edits.draw[idx]
         if gaussian:
             obs = y + sd * normal_at(key, it, idx, 1 + alt)
             var = sigma[idx] * sigma[idx]
             gain = var / (var + s2)
             m = mu[idx] + gain * (obs - mu[idx])
             s = np.sqrt(var * (1.0 - gain))
-        else:
+        elif sampled:
             m = sensor.prior[idx] + w * (y - sensor.prior[idx])
             s = min(sigma[idx], s_new)
+        else:
+            m = sensor.prior[idx] + w * sensor.refinement[idx]
+            s = min(sigma[idx], s_new)
         if m != mu[idx] or s != sigma[idx]:
-            if edits.stamp[idx] != counter[1]:
-                edits.stamp[idx] = counter[1]
-                edits.changed[counter[0]] = idx
-                counter[0] += 1
-            edits.log_idx[n_log] = idx
-            edits.log_mu[n_log] = mu[idx]
-            edits.log_sigma[n_log] = sigma[idx]
-            n_log += 1
+            if fresh:
+                stamp[idx] = it
+                edits.changed[n_changed] = idx
+                edits.draw[idx] = y
+                n_changed += 1
             mu[idx] = m
             sigma[idx] = s
-    return n_log
-
-
-@_njit_plain
-def _footprint_target(
-    kind: int,
-    mu: np.ndarray,
-    sigma: np.ndarray,
-    cell: int,
-    alt: int,
-    target: int,
-    cols: int,
-    lam: float,
-    coef: float,
-    half_beta: float,
-    log_idx: np.ndarray,
-    first: int,
-    last: int,
-) -> int:
-    """The greedy target after a sensing step, given that ``target`` was the argmax before the
-    step and its score did not drop: only the cells this sensing changed (undo-log entries
-    ``first`` to ``last``) can overtake it; every other cell's objective rose by at most λ.
-    """
-    ci = cell // cols
-    cj = cell % cols
-    best = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0) - lam * float(
-        abs(target // cols - ci) + abs(target % cols - cj)
-    )
-    for k in range(first, last):
-        idx = log_idx[k]
-        d = abs(idx // cols - ci) + abs(idx % cols - cj)
-        if d > alt:
-            continue
-        v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
-        if v > best or (v == best and idx < target):
-            best = v
-            target = idx
-    return target
+            d = abs(di) + abs(dj)
+            if local and d <= alt:
+                v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
+                if v > best or (v == best and idx < best_idx):
+                    best = v
+                    best_idx = idx
+    edits.counter[0] = n_changed
+    return best_idx, best
 
 
 @_njit_plain
@@ -928,16 +868,11 @@ def search_blackbox(
     sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
     mu = mu0.copy()
     sigma = sigma0.copy()
-    capacity = 0
-    for alt in range(1, z + 1):
-        capacity += off_ptr[alt + 1] - off_ptr[alt]
     n_cells = rows * cols
     edits = _Edits(
-        np.empty(capacity, dtype=np.int64),
-        np.empty(capacity, dtype=np.float64),
-        np.empty(capacity, dtype=np.float64),
         np.full(n_cells, -1, dtype=np.int64),
         np.empty(n_cells, dtype=np.int64),
+        np.empty(n_cells, dtype=np.float64),
         np.zeros(2, dtype=np.int64),
     )
     local = kind < KIND_ENTROPIC_MAX
@@ -948,7 +883,6 @@ def search_blackbox(
         node = 0
         depth = 0
         lateral = 0
-        n_log = 0
         edits.counter[0] = 0
         edits.counter[1] = it
         while tree.alt[node] > 0:
@@ -962,16 +896,16 @@ def search_blackbox(
             expanded = nxt < 0
             node = _expand(tree, node, a, rows, cols) if expanded else nxt
             if tree.alt[node] > 0:
-                n_log = _look(
-                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, n_log, tree.cell[node],
-                    tree.alt[node], rows, cols,
+                _look(
+                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, tree.cell[node],
+                    tree.alt[node], rows, cols, False, kind, lam, coef, half_beta,
                 )  # fmt: skip
             if expanded:
                 break
         cell = tree.cell[node]
         alt = tree.alt[node]
         n_pre = 0
-        if memoise and alt > 0 and n_log == 0:
+        if memoise and alt > 0 and edits.counter[0] == 0:
             cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             if local:
@@ -989,23 +923,23 @@ def search_blackbox(
                 alt -= 1
                 if alt == 0:
                     break
-                first = n_log
                 if local:
                     before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
-                n_log = _look(
-                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, n_log, cell, alt, rows,
-                    cols,
+                fi, fv = _look(
+                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, cell, alt, rows, cols,
+                    local, kind, lam, coef, half_beta,
                 )  # fmt: skip
-                if memoise and n_log == 0:
+                if memoise and edits.counter[0] == 0:
                     # still the root belief: this state's rollout is a function of (cell, alt)
                     n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                 if local:
                     after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
                     if after >= before:
-                        target = _footprint_target(
-                            kind, mu, sigma, cell, alt, target, cols, lam, coef, half_beta,
-                            edits.log_idx, first, n_log,
-                        )  # fmt: skip
+                        # only cells this look changed can overtake the target
+                        d = abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
+                        tv = after - lam * float(d)
+                        if fi >= 0 and (fv > tv or (fv == tv and fi < target)):
+                            target = fi
                     else:
                         target = _sorted_target(
                             kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score,
@@ -1018,7 +952,7 @@ def search_blackbox(
         _memorise(memo, n_pre, cell, lateral)
         value = _world_value(world, truth, mu0, sigma0, cell, it)
         _backpropagate(tree, depth, value - c_move * lateral)
-        _undo(mu, sigma, edits, n_log)
+        _restore(mu, sigma, mu0, sigma0, edits)
     return _root_result(tree)
 
 
@@ -1428,7 +1362,7 @@ def search_blackbox_local(
                     sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 if after >= before:
-                    # only footprint cells can overtake the target (see _footprint_target)
+                    # only footprint cells can overtake the target (see _look)
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))

@@ -221,7 +221,7 @@ def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
 
 def test_lazy_root_order_is_the_stable_sort():
     # the heap of _root_scores popped by _nth_best gives argsort(−score, stable) exactly:
-    # integer scores (many ties, ties by index), −inf cells, reads in any order
+    # integer scores (many ties, ties by index), −inf and NaN cells, reads in any order
     from touchdown.mcts import search
 
     rng = np.random.default_rng(11)
@@ -229,6 +229,8 @@ def test_lazy_root_order_is_the_stable_sort():
         n = int(rng.integers(1, 400))
         mu = rng.integers(-4, 5, n).astype(float) if trial % 2 else rng.normal(0, 3, n)
         mu[rng.random(n) < 0.05] = -np.inf
+        if trial % 5 == 0:
+            mu[rng.random(n) < 0.1] = np.nan  # NaN scores last, by index, as numpy sorts
         sigma = np.full(n, 2.0)
         score, heap, order, state = search._root_scores(search.KIND_MEAN, mu, sigma, 0.0, 0.25)
         expected = np.argsort(-score, kind="mergesort")

@@ -501,6 +501,7 @@ def run_block(
             frozen_ready = frozen_ok and z0 > z_upd
             if frozen_ready:
                 frozen_ready = _frozen_scores(kind, mu, sigma_noise, coef, half_beta, frozen)
+            if frozen_ready:
                 row_max = row_bounds(frozen, start, z0, rows, cols)
             for z in range(z0, 0, -1):
                 if z <= z_upd:

@@ -468,10 +468,14 @@ class _Sensor(NamedTuple):
 
 @_njit_plain
 def _ranks_before(score: np.ndarray, a: int, b: int) -> bool:
-    """Whether cell ``a`` comes before ``b`` in decreasing score, ties by index (the stable
-    order of ``argsort(-score)``).
+    """Whether cell ``a`` comes before ``b`` in decreasing score, ties by index, NaN scores
+    last (the stable order of ``argsort(-score)``).
     """
-    return score[a] > score[b] or (score[a] == score[b] and a < b)
+    sa = score[a]
+    sb = score[b]
+    if sa != sa or sb != sb:  # a NaN: after every number, NaNs by index
+        return sb != sb and (sa == sa or a < b)
+    return sa > sb or (sa == sb and a < b)
 
 
 @_njit_plain
@@ -676,9 +680,9 @@ def _look(
     and cell (kept in ``edits.draw``).
 
     Returns, for a cell-local score (``local``), the best of the changed cells in
-    R(cell, alt) by ρ − λ·d, ties to the lower index, as (cell, objective); (−1, −inf)
-    otherwise or when none changed. Only those cells can overtake a target whose score did
-    not drop: every other cell's objective rose by at most λ (see :func:`search_blackbox`).
+    R(cell, alt) by ρ − λ·d, ties (−inf included) to the lower index, NaN never, as (cell,
+    objective); (−1, −inf) otherwise or when there is none. Only those cells can overtake
+    a target whose score did not drop: every other cell's objective rose by at most λ.
     """
     best_idx = -1
     best = -np.inf
@@ -734,7 +738,7 @@ def _look(
             d = abs(di) + abs(dj)
             if local and d <= alt:
                 v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
-                if v > best or (v == best and idx < best_idx):
+                if v == v and (best_idx < 0 or v > best or (v == best and idx < best_idx)):
                     best = v
                     best_idx = idx
     edits.counter[0] = n_changed
@@ -978,7 +982,7 @@ def _tagged_score(
 
     ``a`` is the altitude of the cell's lowest sensing in iteration ``it`` (0: none, the cell
     still has its root score ``root_s``); then μ = prior + w(a)·Δ and σ = σ_new(a), with
-    w_a = w(a), s_a = σ_new(a), in the floating-point order of :func:`_sense` / :func:`_look`:
+    w_a = w(a), s_a = σ_new(a), in the floating-point order of :func:`_look`:
     Δ is the true refinement ``ref_i``, or on a drawn world (``sampled``, mcts-belief)
     Ỹ − prior with Ỹ = μ0 + σ0·N. Scalars only, so a call costs no reference counting.
     """
@@ -1218,6 +1222,9 @@ def _rise_bounds(
         high = max(high, p + d - r)
         scale = max(scale, abs(p) + abs(d) + abs(r))
     rise = np.zeros(z + 1, dtype=np.float64)
+    if not (np.isfinite(low) and np.isfinite(high) and np.isfinite(scale)):
+        rise[:] = np.inf  # a non-finite belief or score: no bound, every search scans
+        return rise
     top = 0.0
     for a in range(z - 1, 0, -1):
         if not skip[a]:
@@ -1362,7 +1369,7 @@ def search_blackbox_local(
                     sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 if after >= before:
-                    # only footprint cells can overtake the target (see _look)
+                    # only footprint cells can overtake the target (as argued in _look)
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))

@@ -32,6 +32,15 @@ def _decision_belief(terrain, params, cell, z):
     return belief
 
 
+def _assert_search_is_reference(policy, belief, cell, z, params, terrain, settings):
+    """The compiled search's root action, visits and Q equal the plain reference's."""
+    compiled = policy.search(belief, cell, z)
+    action, q, visits = reference_search(policy.variant, belief, cell, z, params, terrain, settings)
+    assert compiled.action == action
+    assert list(compiled.visits) == visits
+    np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize(("variant", "rollout_score"), CASES)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_compiled_search_matches_reference(variant, rollout_score, seed):
@@ -41,11 +50,7 @@ def test_compiled_search_matches_reference(variant, rollout_score, seed):
     # a corner (saturated holds), an edge and the centre, at informative and blind altitudes
     for cell, z in (((0, 0), 6), ((3, 3), 6), ((6, 2), 4), ((1, 5), 2), ((3, 0), 1)):
         belief = _decision_belief(terrain, SMALL, cell, z)
-        compiled = policy.search(belief, cell, z)
-        action, q, visits = reference_search(variant, belief, cell, z, SMALL, terrain, settings)
-        assert compiled.action == action
-        assert list(compiled.visits) == visits
-        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+        _assert_search_is_reference(policy, belief, cell, z, SMALL, terrain, settings)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -162,11 +167,7 @@ def test_blackbox_matches_reference_on_a_belief_sensed_below_the_decision(rollou
     for cell, z in (((3, 3), 6), ((2, 4), 5), ((5, 5), 3)):
         lazy = policy._lazy_belief(belief.sigma.ravel(), z, *SMALL.shape)
         assert lazy == (rollout_score == "mean")
-        compiled = policy.search(belief, cell, z)
-        action, q, visits = reference_search("blackbox", belief, cell, z, SMALL, terrain, settings)
-        assert compiled.action == action
-        assert list(compiled.visits) == visits
-        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+        _assert_search_is_reference(policy, belief, cell, z, SMALL, terrain, settings)
 
 
 @pytest.mark.parametrize("rollout_score", ["mean", "cvar", "evar", "entropic-cell"])
@@ -212,11 +213,7 @@ def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
     policy = MCTSPolicy(variant, params, terrain, settings)
     for cell, z in (((8, 6), 9), ((0, 12), 7), ((15, 0), 3)):
         belief = _decision_belief(terrain, params, cell, z)
-        compiled = policy.search(belief, cell, z)
-        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
-        assert compiled.action == action
-        assert list(compiled.visits) == visits
-        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+        _assert_search_is_reference(policy, belief, cell, z, params, terrain, settings)
 
 
 def test_lazy_root_order_is_the_stable_sort():
@@ -324,8 +321,4 @@ def test_frozen_search_with_row_bounds_matches_reference(variant):
     policy = MCTSPolicy(variant, params, terrain, settings)
     for cell, z in (((10, 9), 14), ((0, 17), 12), ((20, 3), 9)):
         belief = _decision_belief(terrain, params, cell, z)
-        compiled = policy.search(belief, cell, z)
-        action, q, visits = reference_search(variant, belief, cell, z, params, terrain, settings)
-        assert compiled.action == action
-        assert list(compiled.visits) == visits
-        np.testing.assert_allclose(compiled.q, q, rtol=0, atol=1e-9)
+        _assert_search_is_reference(policy, belief, cell, z, params, terrain, settings)

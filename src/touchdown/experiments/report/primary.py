@@ -136,19 +136,28 @@ def _risk_averse(present: set[str]) -> list[str]:
     return [p for p in PAPER_HEURISTICS if p in present and p not in MEAN_POLICIES]
 
 
+def _best_risk_averse(rows: Rows, stat: int) -> tuple[pd.DataFrame, str, str]:
+    """(headline rows, best risk-averse heuristic by summary ``stat`` (0 mean, 1 P1, 2 CE), what
+    is missing for the comparison with Mean); the best is "" when something is missing.
+    """
+    frame = rows.regime(*HEADLINE)
+    missing = missing_policies(frame, ["mean"], WHERE)
+    risk = _risk_averse(set(frame["policy"])) if not frame.empty else []
+    if missing or not risk:
+        return frame, "", missing or f"no risk-averse heuristic of the paper {WHERE}"
+    stats = per_policy(frame, rows.beta)
+    return frame, max(risk, key=lambda p: stats[p][stat]), ""
+
+
 def claim_mean_fares_well_on_average(rows: Rows) -> ClaimResult:
     """Mean's average landing value is at least the best risk-averse heuristic's."""
     text = (
         f"Mean targeting fares well on the average {WHERE}: its mean is at least the best "
         "risk-averse heuristic's mean"
     )
-    frame = rows.regime(*HEADLINE)
-    missing = missing_policies(frame, ["mean"], WHERE)
-    risk = _risk_averse(set(frame["policy"])) if not frame.empty else []
-    if missing or not risk:
-        return not_tested(text, missing or f"no risk-averse heuristic of the paper {WHERE}")
-    stats = per_policy(frame, rows.beta)
-    best = max(risk, key=lambda p: stats[p][0])
+    frame, best, missing = _best_risk_averse(rows, 0)
+    if missing:
+        return not_tested(text, missing)
     evidence = [difference(frame, "mean", best, "mean", rows.beta)]
     return decide(text, evidence, note=f"best risk-averse by mean: {label(best)}")
 
@@ -159,13 +168,9 @@ def claim_mean_weaker_in_tail(rows: Rows) -> ClaimResult:
         "…but is weaker in the lower tail: Mean has a lower P1 and CE than the best "
         f"risk-averse heuristic {WHERE}"
     )
-    frame = rows.regime(*HEADLINE)
-    missing = missing_policies(frame, ["mean"], WHERE)
-    risk = _risk_averse(set(frame["policy"])) if not frame.empty else []
-    if missing or not risk:
-        return not_tested(text, missing or f"no risk-averse heuristic of the paper {WHERE}")
-    stats = per_policy(frame, rows.beta)
-    best = max(risk, key=lambda p: stats[p][2])
+    frame, best, missing = _best_risk_averse(rows, 2)
+    if missing:
+        return not_tested(text, missing)
     evidence = [difference(frame, best, "mean", m, rows.beta) for m in ("p1", "ce")]
     return decide(text, evidence, note=f"best risk-averse by CE: {label(best)}")
 

@@ -293,6 +293,18 @@ def _scan(
 
 
 @njit(cache=True)
+def _pristine_sigma_ref(kind: int, sigma_noise: float) -> float:
+    """σ_ref of entropic-max (max over R_t, at least 0) and -min on the pristine belief, where
+    every σ is σ_noise; 0 for the other kinds (which do not read it).
+    """
+    if kind == KIND_ENTROPIC_MAX:
+        return max(0.0, sigma_noise)
+    if kind == KIND_ENTROPIC_MIN:
+        return sigma_noise
+    return 0.0
+
+
+@njit(cache=True)
 def _plan(
     mode: int,
     kind: int,
@@ -324,7 +336,7 @@ def _plan(
     ref = 0.0
     if mode == MODE_PLANNER:
         if pristine and (kind == KIND_ENTROPIC_MAX or kind == KIND_ENTROPIC_MIN):
-            ref = max(0.0, sigma_noise) if kind == KIND_ENTROPIC_MAX else sigma_noise
+            ref = _pristine_sigma_ref(kind, sigma_noise)
         else:
             ref = _sigma_ref(kind, sigma, cell, z, rows, cols, buf)
     add = np.zeros(5, dtype=np.float64)
@@ -386,11 +398,7 @@ def _frozen_scores(
     :func:`_plan` takes it there); whether every score is finite (else the plain scan
     decides, with its first-NaN rule).
     """
-    ref = 0.0
-    if kind == KIND_ENTROPIC_MAX:
-        ref = max(0.0, sigma_noise)
-    elif kind == KIND_ENTROPIC_MIN:
-        ref = sigma_noise
+    ref = _pristine_sigma_ref(kind, sigma_noise)
     for c in range(mu.shape[0]):
         v = cell_score(kind, mu[c], sigma_noise, coef, half_beta, ref)
         if not math.isfinite(v):

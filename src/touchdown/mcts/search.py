@@ -46,22 +46,19 @@ from touchdown.kernels import (  # noqa: F401  (KIND_* are the kinds callers pas
     KIND_ENTROPIC_MIN,
     KIND_LINEAR,
     KIND_MEAN,
-    njit_plain,
 )
 from touchdown.kernels import NONE as _NONE
 from touchdown.kernels import bounded_target as _bounded_target
 from touchdown.kernels import cell_score as _cell_score
 from touchdown.kernels import frozen_target as _frozen_target
 from touchdown.kernels import move as _move
+from touchdown.kernels import njit_plain as _njit_plain
 from touchdown.kernels import row_bounds as _row_bounds
 from touchdown.kernels import step_toward as _step_toward
 from touchdown.mcts.rng import NORMAL_TABLE, normal_at
 
 #: The largest draw of :func:`touchdown.mcts.rng.normal_at`, for bounds.
 NORMAL_MAX = float(NORMAL_TABLE.max())
-
-#: ``njit`` without reference counting, for helpers that allocate no array (module docstring).
-_njit_plain = njit_plain
 
 
 @njit(cache=True)

@@ -188,9 +188,9 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
         if z in (30, 24, 21, 17, 12, 6, 3):
             assert policy._lazy_belief(belief.sigma.ravel(), z, *params.shape)
             result = policy.search(belief, cell, z)
-            # the same call forced onto the eager kernel (it takes neither spans nor cache)
+            # the same call forced onto the eager kernel (it takes spans but no offsets or cache)
             monkeypatch.setattr(
-                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26], a[-1])
+                search, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
             )
             forced = policy.search(belief, cell, z)
             monkeypatch.setattr(search, "search_blackbox_local", lazy)

@@ -185,7 +185,7 @@ def test_lazy_belief_kernel_equals_the_eager_one_on_the_default_grid(rollout_sco
             assert policy._lazy_belief(belief.sigma.ravel(), z, *params.shape)
             result = policy.search(belief, cell, z)
             monkeypatch.setattr(
-                search, "search_blackbox_local", lambda *a: eager(*a[:19], *a[23:26], a[-1])
+                search, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
             )
             forced = MCTSPolicy("belief", params, terrain, settings).search(belief, cell, z)
             monkeypatch.setattr(search, "search_blackbox_local", lazy)

@@ -226,7 +226,7 @@ class MCTSPolicy:
                 )  # fmt: skip
             else:
                 action, q, n = search.search_blackbox(
-                    *common, *args, *score_args, *footprints,
+                    *common, *args, *score_args, *self._spans,
                     self._weight, self._sigma_new, skip, world,
                 )  # fmt: skip
         else:

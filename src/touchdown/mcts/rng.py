@@ -40,12 +40,20 @@ def _mix(x: np.uint64) -> np.uint64:
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True)
-def normal_at(key: int, it: int, idx: int, tag: int) -> float:
-    """A standard normal determined by (key, it, idx, tag), all non-negative integers."""
+@njit(cache=True, inline="always")
+def normal_at_inline(key: int, it: int, idx: int, tag: int) -> float:
+    """:func:`normal_at` inlined into the caller, so that a loop of draws over consecutive
+    cells can be compiled to vector instructions.
+    """
     counter = np.uint64(it) * np.uint64(_A) + np.uint64(idx) * np.uint64(_B) + np.uint64(tag)
     h = _mix(np.uint64(key) ^ _mix(counter))
     return NORMAL_TABLE[h >> np.uint64(_SHIFT)]
+
+
+@njit(cache=True)
+def normal_at(key: int, it: int, idx: int, tag: int) -> float:
+    """A standard normal determined by (key, it, idx, tag), all non-negative integers."""
+    return normal_at_inline(key, it, idx, tag)
 
 
 def _mix_plain(x: int) -> int:

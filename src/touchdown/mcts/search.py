@@ -56,6 +56,7 @@ from touchdown.kernels import njit_plain as _njit_plain
 from touchdown.kernels import row_bounds as _row_bounds
 from touchdown.kernels import step_toward as _step_toward
 from touchdown.mcts.rng import NORMAL_TABLE, normal_at
+from touchdown.mcts.rng import normal_at_inline as _normal_at
 
 #: The largest draw of :func:`touchdown.mcts.rng.normal_at`, for bounds.
 NORMAL_MAX = float(NORMAL_TABLE.max())
@@ -438,15 +439,16 @@ def _belief_target(
 
 
 class _Sensor(NamedTuple):
-    """What a simulated §3 sensing reads, fixed for a search (arguments of
-    :func:`search_blackbox`).
+    """What a simulated look reads, fixed for a search (arguments of :func:`search_blackbox`).
 
     Attributes:
         prior: ``[rows * cols]`` μ_init.
         refinement: ``[rows * cols]`` the true Δ.
-        off_ptr: ``[z + 2]`` start of each altitude's footprint offsets in ``off_di``/``off_dj``.
-        off_di: Row offsets of the footprints, altitude by altitude.
-        off_dj: Column offsets of the footprints.
+        span_ptr: ``[z + 2]`` start of each altitude's footprint row spans in ``span_*``
+            (:func:`touchdown.mcts.policies.footprint_spans`).
+        span_di: Row offset of each span.
+        span_lo: First column offset of each span.
+        span_hi: Last column offset of each span.
         weight: ``[z + 1]`` w(altitude).
         sigma_new: ``[z + 1]`` σ_noise·(1 − w(altitude)).
         skip: ``[z + 1]`` bool, altitudes whose sensing is a no-op and is skipped.
@@ -455,9 +457,10 @@ class _Sensor(NamedTuple):
 
     prior: np.ndarray
     refinement: np.ndarray
-    off_ptr: np.ndarray
-    off_di: np.ndarray
-    off_dj: np.ndarray
+    span_ptr: np.ndarray
+    span_di: np.ndarray
+    span_lo: np.ndarray
+    span_hi: np.ndarray
     weight: np.ndarray
     sigma_new: np.ndarray
     skip: np.ndarray
@@ -531,21 +534,39 @@ def _nth_best(
 
 
 class _Edits(NamedTuple):
-    """The changes to the working belief of :func:`search_blackbox` in one iteration.
+    """What one iteration of :func:`search_blackbox` wrote into its working belief.
+
+    A look writes every cell of its footprint, row span by row span, whether or not the value
+    changes; so the cells written in an iteration lie, row by row, inside a column range (the
+    row's hull, which may also hold cells left at the root belief).
 
     Attributes:
-        stamp: ``[rows * cols]`` the last iteration that changed each cell (−1: none).
-        changed: ``[rows * cols]`` the cells changed in this iteration, first change first
-            (the iteration ends by restoring them to the root belief μ0, σ0).
-        draw: ``[rows * cols]`` Ỹ of the cells changed in this iteration, on a drawn world.
-        counter: ``[2]`` cells in ``changed``, and the iteration.
+        stamp: ``[rows * cols]`` the last iteration that wrote each cell (−1: none).
+        hull_lo: ``[rows]`` first column written in the row this iteration (``cols``: none).
+        hull_hi: ``[rows]`` last column written in the row this iteration (−1: none).
+        counter: ``[4]`` the iteration, the first and last row written in it, and whether a
+            look of it wrote anything (1) or the belief is still the root belief (0).
 
     """
 
     stamp: np.ndarray
-    changed: np.ndarray
-    draw: np.ndarray
+    hull_lo: np.ndarray
+    hull_hi: np.ndarray
     counter: np.ndarray
+
+
+@njit(cache=True)
+def _new_edits(rows: int, cols: int) -> _Edits:
+    """Edits with nothing written (:func:`_restore` leaves them so after every iteration)."""
+    counter = np.zeros(4, dtype=np.int64)
+    counter[1] = rows
+    counter[2] = -1
+    return _Edits(
+        np.full(rows * cols, -1, dtype=np.int64),
+        np.full(rows, cols, dtype=np.int64),
+        np.full(rows, -1, dtype=np.int64),
+        counter,
+    )
 
 
 @_njit_plain
@@ -555,6 +576,7 @@ def _sorted_target(
     sigma: np.ndarray,
     cell: int,
     alt: int,
+    rows: int,
     cols: int,
     lam: float,
     coef: float,
@@ -567,25 +589,29 @@ def _sorted_target(
 ) -> int:
     """:func:`_belief_target` for a cell-local score, without scanning the whole reachable set.
 
-    Cells changed in this iteration are scored on the current belief; every other cell still
-    has its root score, and those are visited in decreasing root score (:func:`_nth_best`),
-    stopping once a root score falls below the best objective (objective ≤ score since
-    λ·d ≥ 0).
+    The cells written in this iteration (the row hulls of ``edits``) are scored on the
+    current belief; every other cell still has its root score, and those are visited in
+    decreasing root score (:func:`_nth_best`), stopping once a root score falls below the best
+    objective (objective ≤ score since λ·d ≥ 0). A hull cell left at the root belief is
+    scored twice, with the same value, which does not change the argmax (ties go to the lower
+    index).
     """
     ci = cell // cols
     cj = cell % cols
     best = -np.inf
     target = -1
-    it = edits.counter[1]
-    for k in range(edits.counter[0]):
-        idx = edits.changed[k]
-        d = abs(idx // cols - ci) + abs(idx % cols - cj)
-        if d > alt:
-            continue
-        v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
-        if v > best or (v == best and idx < target):
-            best = v
-            target = idx
+    counter = edits.counter
+    for i in range(max(counter[1], ci - alt), min(counter[2], ci + alt) + 1):
+        rem = alt - abs(i - ci)
+        row = i * cols
+        for j in range(max(edits.hull_lo[i], cj - rem), min(edits.hull_hi[i], cj + rem) + 1):
+            idx = row + j
+            d = abs(i - ci) + abs(j - cj)
+            v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
+            if v > best or (v == best and idx < target):
+                best = v
+                target = idx
+    it = counter[0]
     for k in range(order.shape[0]):
         idx = _nth_best(root_score, heap, order, state, k)
         if root_score[idx] < best:
@@ -606,13 +632,29 @@ def _sorted_target(
 
 @_njit_plain
 def _restore(
-    mu: np.ndarray, sigma: np.ndarray, mu0: np.ndarray, sigma0: np.ndarray, edits: _Edits
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    edits: _Edits,
+    rows: int,
+    cols: int,
 ) -> None:
-    """Put the cells the iteration changed back to the root belief (μ0, σ0)."""
-    for k in range(edits.counter[0]):
-        idx = edits.changed[k]
-        mu[idx] = mu0[idx]
-        sigma[idx] = sigma0[idx]
+    """Put the rows' hulls back to the root belief (μ0, σ0) and empty them."""
+    counter = edits.counter
+    for i in range(counter[1], counter[2] + 1):
+        lo = edits.hull_lo[i]
+        hi = edits.hull_hi[i]
+        if lo <= hi:
+            row = i * cols
+            for idx in range(np.uint64(row + lo), np.uint64(row + hi + 1)):
+                mu[idx] = mu0[idx]
+                sigma[idx] = sigma0[idx]
+        edits.hull_lo[i] = cols
+        edits.hull_hi[i] = -1
+    counter[1] = rows
+    counter[2] = -1
+    counter[3] = 0
 
 
 class _World(NamedTuple):
@@ -647,6 +689,69 @@ def _world_value(
     return truth[idx]
 
 
+@njit(cache=True, _nrt=False, error_model="numpy")
+def _look_span(
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    prior: np.ndarray,
+    refinement: np.ndarray,
+    truth: np.ndarray,
+    mu0: np.ndarray,
+    sigma0: np.ndarray,
+    stamp: np.ndarray,
+    first: int,
+    last: int,
+    sampled: bool,
+    gaussian: bool,
+    key: int,
+    it: int,
+    alt: int,
+    w: float,
+    s_new: float,
+    s2: float,
+) -> None:
+    """The look of :func:`_look` on the cells ``first … last`` of one row.
+
+    One loop per kind of world, free of branches and indexed without sign so that it is
+    compiled to vector instructions; the numpy error model (no check for a zero divisor; the
+    measurement variance s² is positive wherever a look is not skipped) keeps the division
+    in the vector. Every value is computed as the scalar formula gives it.
+    """
+    lo = np.uint64(first)
+    hi = np.uint64(last + 1)
+    if gaussian:
+        sd = np.sqrt(s2)
+        tag = 1 + alt
+        if sampled:
+            for idx in range(lo, hi):
+                y = mu0[idx] + sigma0[idx] * _normal_at(key, it, idx, 0)
+                obs = y + sd * _normal_at(key, it, idx, tag)
+                var = sigma[idx] * sigma[idx]
+                gain = var / (var + s2)
+                mu[idx] = mu[idx] + gain * (obs - mu[idx])
+                sigma[idx] = np.sqrt(var * (1.0 - gain))
+                stamp[idx] = it
+        else:
+            for idx in range(lo, hi):
+                obs = truth[idx] + sd * _normal_at(key, it, idx, tag)
+                var = sigma[idx] * sigma[idx]
+                gain = var / (var + s2)
+                mu[idx] = mu[idx] + gain * (obs - mu[idx])
+                sigma[idx] = np.sqrt(var * (1.0 - gain))
+                stamp[idx] = it
+    elif sampled:
+        for idx in range(lo, hi):
+            y = mu0[idx] + sigma0[idx] * _normal_at(key, it, idx, 0)
+            mu[idx] = prior[idx] + w * (y - prior[idx])
+            sigma[idx] = min(sigma[idx], s_new)
+            stamp[idx] = it
+    else:
+        for idx in range(lo, hi):
+            mu[idx] = prior[idx] + w * refinement[idx]
+            sigma[idx] = min(sigma[idx], s_new)
+            stamp[idx] = it
+
+
 @_njit_plain
 def _look(
     mu: np.ndarray,
@@ -661,84 +766,160 @@ def _look(
     alt: int,
     rows: int,
     cols: int,
-    local: bool,
-    kind: int,
-    lam: float,
-    coef: float,
-    half_beta: float,
-) -> tuple[int, float]:
-    """A simulated look at (cell, alt) on the iteration's world; every cell it changes is
-    noted in ``edits`` (stamped and listed on its first change of the iteration).
+) -> bool:
+    """A simulated look at (cell, alt) on the iteration's world; returns whether it wrote.
 
-    Designed (§3): μ ← prior + w·Δ on the true world, μ ← prior + w·(Ỹ − prior) on a drawn
-    one, σ ← min(σ, σ_new). Gaussian (§10): o = Ỹ + s·ε with ε drawn fresh for (iteration,
+    It writes every cell of F(cell, alt) (stamped, and noted in its row's hull in ``edits``):
+    designed (§3): μ ← prior + w·Δ on the true world, μ ← prior + w·(Ỹ − prior) on a drawn
+    one, σ ← min(σ, σ_new); gaussian (§10): o = Ỹ + s·ε with ε drawn fresh for (iteration,
     cell, alt), then the Kalman update in the floating-point order of
-    :class:`touchdown.sensors.GaussianSensor`. Ỹ of a drawn world is drawn once per iteration
-    and cell (kept in ``edits.draw``).
-
-    Returns, for a cell-local score (``local``), the best of the changed cells in
-    R(cell, alt) by ρ − λ·d, ties (−inf included) to the lower index, NaN never, as (cell,
-    objective); (−1, −inf) otherwise or when there is none. Only those cells can overtake
-    a target whose score did not drop: every other cell's objective rose by at most λ.
+    :class:`touchdown.sensors.GaussianSensor`. Ỹ of a drawn world is the counter-based draw
+    of (iteration, cell), the same at every look of the iteration.
     """
-    best_idx = -1
-    best = -np.inf
     if sensor.skip[alt]:
-        return best_idx, best
-    it = edits.counter[1]
+        return False
+    counter = edits.counter
+    it = counter[0]
     ci = cell // cols
     cj = cell % cols
     w = sensor.weight[alt]
     s_new = sensor.sigma_new[alt]
     s2 = world.variance[alt]
-    sd = np.sqrt(s2)
-    sampled = world.sampled
-    gaussian = world.gaussian
-    key = world.key
-    stamp = edits.stamp
-    n_changed = edits.counter[0]
-    for k in range(sensor.off_ptr[alt], sensor.off_ptr[alt + 1]):
-        di = sensor.off_di[k]
-        dj = sensor.off_dj[k]
-        i = ci + di
-        j = cj + dj
-        if i < 0 or i >= rows or j < 0 or j >= cols:
+    for k in range(sensor.span_ptr[alt], sensor.span_ptr[alt + 1]):
+        i = ci + sensor.span_di[k]
+        if i < 0 or i >= rows:
             continue
-        idx = i * cols + j
-        fresh = stamp[idx] != it
-        if not sampled:
-            y = truth[idx]
-        elif fresh:
-            y = mu0[idx] + sigma0[idx] * normal_at(key, it, idx, 0)
-        else:
-            y = edits.draw[idx]
-        if gaussian:
-            obs = y + sd * normal_at(key, it, idx, 1 + alt)
-            var = sigma[idx] * sigma[idx]
-            gain = var / (var + s2)
-            m = mu[idx] + gain * (obs - mu[idx])
-            s = np.sqrt(var * (1.0 - gain))
-        elif sampled:
-            m = sensor.prior[idx] + w * (y - sensor.prior[idx])
-            s = min(sigma[idx], s_new)
-        else:
-            m = sensor.prior[idx] + w * sensor.refinement[idx]
-            s = min(sigma[idx], s_new)
-        if m != mu[idx] or s != sigma[idx]:
-            if fresh:
-                stamp[idx] = it
-                edits.changed[n_changed] = idx
-                edits.draw[idx] = y
-                n_changed += 1
-            mu[idx] = m
-            sigma[idx] = s
-            d = abs(di) + abs(dj)
-            if local and d <= alt:
-                v = _cell_score(kind, m, s, coef, half_beta, 0.0) - lam * float(d)
-                if v == v and (best_idx < 0 or v > best or (v == best and idx < best_idx)):
-                    best = v
-                    best_idx = idx
-    edits.counter[0] = n_changed
+        lo = max(cj + sensor.span_lo[k], 0)
+        hi = min(cj + sensor.span_hi[k], cols - 1)
+        if lo > hi:
+            continue
+        edits.hull_lo[i] = min(edits.hull_lo[i], lo)
+        edits.hull_hi[i] = max(edits.hull_hi[i], hi)
+        counter[1] = min(counter[1], i)
+        counter[2] = max(counter[2], i)
+        _look_span(
+            mu, sigma, sensor.prior, sensor.refinement, truth, mu0, sigma0, edits.stamp,
+            i * cols + lo, i * cols + hi, world.sampled, world.gaussian, world.key, it, alt, w,
+            s_new, s2,
+        )  # fmt: skip
+    counter[3] = 1
+    return True
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
+def _span_beats(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    first: int,
+    last: int,
+    dist: int,
+    cj: int,
+    col: int,
+    alt: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    tv: float,
+    target: int,
+) -> bool:
+    """Whether a cell of the row cells ``first … last`` (columns from ``col``, row distance
+    ``dist`` from the lander in column ``cj``) within R(cell, alt) beats the target: an
+    objective ρ − λ·d above ``tv``, or equal to it at a lower index than ``target``.
+
+    An or-reduction without branches, so that it is compiled to vector instructions.
+    """
+    hit = False
+    for t in range(np.uint64(0), np.uint64(last - first + 1)):
+        idx = np.uint64(first) + t
+        d = dist + abs(col + np.int64(t) - cj)
+        v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
+        hit |= (d <= alt) & ((v > tv) | ((v == tv) & (np.int64(idx) < target)))
+    return hit
+
+
+@_njit_plain
+def _footprint_beats(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    span_ptr: np.ndarray,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+    tv: float,
+    target: int,
+) -> bool:
+    """Whether a cell of F(cell, alt) ∩ R(cell, alt) beats the target (:func:`_span_beats`);
+    only then is :func:`_footprint_argmax` needed to find which.
+    """
+    ci = cell // cols
+    cj = cell % cols
+    for k in range(span_ptr[alt], span_ptr[alt + 1]):
+        i = ci + span_di[k]
+        if i < 0 or i >= rows:
+            continue
+        lo = max(cj + span_lo[k], 0)
+        hi = min(cj + span_hi[k], cols - 1)
+        if lo <= hi and _span_beats(
+            kind, mu, sigma, i * cols + lo, i * cols + hi, abs(span_di[k]), cj, lo, alt, lam,
+            coef, half_beta, tv, target,
+        ):  # fmt: skip
+            return True
+    return False
+
+
+@_njit_plain
+def _footprint_argmax(
+    kind: int,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    span_ptr: np.ndarray,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    cell: int,
+    alt: int,
+    rows: int,
+    cols: int,
+    lam: float,
+    coef: float,
+    half_beta: float,
+) -> tuple[int, float]:
+    """The best cell of F(cell, alt) ∩ R(cell, alt) by ρ − λ·d on the current belief, ties
+    (−inf included) to the lower index, NaN never, as (cell, objective); (−1, −inf) when
+    there is none.
+
+    Just after a look at (cell, alt) that did not lower the target's score, only these cells
+    can overtake the target: every other cell's objective rose by at most λ, the target's by
+    λ (the step went toward it) or by 0 (it stands on it and stays).
+    """
+    ci = cell // cols
+    cj = cell % cols
+    best_idx = -1
+    best = -np.inf
+    for k in range(span_ptr[alt], span_ptr[alt + 1]):
+        i = ci + span_di[k]
+        if i < 0 or i >= rows:
+            continue
+        di = abs(span_di[k])
+        row = i * cols
+        for j in range(max(cj + span_lo[k], 0), min(cj + span_hi[k], cols - 1) + 1):
+            d = di + abs(j - cj)
+            if d > alt:
+                continue
+            idx = row + j
+            v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
+            if v == v and (best_idx < 0 or v > best):
+                best = v
+                best_idx = idx
     return best_idx, best
 
 
@@ -815,9 +996,10 @@ def search_blackbox(
     kind: int,
     coef: float,
     half_beta: float,
-    off_ptr: np.ndarray,
-    off_di: np.ndarray,
-    off_dj: np.ndarray,
+    span_ptr: np.ndarray,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
     weight: np.ndarray,
     sigma_new: np.ndarray,
     skip: np.ndarray,
@@ -847,9 +1029,11 @@ def search_blackbox(
         kind: Compiled score kind (``KIND_*``).
         coef: k(α) of a linear score μ − k·σ (CVaR, EVaR).
         half_beta: β/2 of the entropic scores.
-        off_ptr: ``[z + 2]`` start of each altitude's footprint offsets in ``off_di``/``off_dj``.
-        off_di: Row offsets of the footprints, altitude by altitude.
-        off_dj: Column offsets of the footprints.
+        span_ptr: ``[z + 2]`` start of each altitude's footprint row spans in ``span_*``
+            (:func:`touchdown.mcts.policies.footprint_spans`).
+        span_di: Row offset of each span.
+        span_lo: First column offset of each span.
+        span_hi: Last column offset of each span.
         weight: ``[z + 1]`` w(altitude) of §3.
         sigma_new: ``[z + 1]`` σ_noise·(1 − w(altitude)).
         skip: ``[z + 1]`` bool, altitudes whose sensing is a no-op and is skipped: w = 0
@@ -859,23 +1043,20 @@ def search_blackbox(
         world: What the looks and the landing value read (:class:`_World`).
 
     On the true world under the designed update, a rollout that starts while the simulated
-    belief is still the root belief (nothing changed in the iteration so far, e.g. every step
+    belief is still the root belief (no look of the iteration so far wrote, e.g. every step
     above z_upd) is a deterministic function of its (cell, alt): its landing cell and lateral
     moves are memoised for the search. On other worlds the looks differ between iterations and
     nothing is memoised.
 
     """
     tree = _new_tree(iterations, z, root)
-    sensor = _Sensor(prior, refinement, off_ptr, off_di, off_dj, weight, sigma_new, skip)
+    sensor = _Sensor(
+        prior, refinement, span_ptr, span_di, span_lo, span_hi, weight, sigma_new, skip
+    )
     mu = mu0.copy()
     sigma = sigma0.copy()
     n_cells = rows * cols
-    edits = _Edits(
-        np.full(n_cells, -1, dtype=np.int64),
-        np.empty(n_cells, dtype=np.int64),
-        np.empty(n_cells, dtype=np.float64),
-        np.zeros(2, dtype=np.int64),
-    )
+    edits = _new_edits(rows, cols)
     local = kind < KIND_ENTROPIC_MAX
     root_score, heap, order, state = _root_scores(kind, mu0, sigma0, coef, half_beta)
     memo = _new_memo(z, n_cells, iterations)
@@ -884,8 +1065,7 @@ def search_blackbox(
         node = 0
         depth = 0
         lateral = 0
-        edits.counter[0] = 0
-        edits.counter[1] = it
+        edits.counter[0] = it
         while tree.alt[node] > 0:
             a = _select(tree, node, c_uct)
             tree.path_node[depth] = node
@@ -899,20 +1079,20 @@ def search_blackbox(
             if tree.alt[node] > 0:
                 _look(
                     mu, sigma, sensor, world, truth, mu0, sigma0, edits, tree.cell[node],
-                    tree.alt[node], rows, cols, False, kind, lam, coef, half_beta,
+                    tree.alt[node], rows, cols,
                 )  # fmt: skip
             if expanded:
                 break
         cell = tree.cell[node]
         alt = tree.alt[node]
         n_pre = 0
-        if memoise and alt > 0 and edits.counter[0] == 0:
+        if memoise and alt > 0 and edits.counter[3] == 0:
             cell, alt, lateral, n_pre = _recall(memo, alt * n_cells + cell, cell, alt, lateral)
         if alt > 0:
             if local:
                 target = _sorted_target(
-                    kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score, heap,
-                    order, state, edits,
+                    kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta, root_score,
+                    heap, order, state, edits,
                 )  # fmt: skip
             else:
                 target = _belief_target(
@@ -926,25 +1106,32 @@ def search_blackbox(
                     break
                 if local:
                     before = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
-                fi, fv = _look(
-                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, cell, alt, rows, cols,
-                    local, kind, lam, coef, half_beta,
-                )  # fmt: skip
-                if memoise and edits.counter[0] == 0:
+                wrote = _look(
+                    mu, sigma, sensor, world, truth, mu0, sigma0, edits, cell, alt, rows, cols
+                )
+                if memoise and edits.counter[3] == 0:
                     # still the root belief: this state's rollout is a function of (cell, alt)
                     n_pre = _pend(memo, n_pre, alt * n_cells + cell, lateral)
                 if local:
+                    if not wrote:
+                        continue  # nothing changed: the target stays the argmax
                     after = _cell_score(kind, mu[target], sigma[target], coef, half_beta, 0.0)
                     if after >= before:
-                        # only cells this look changed can overtake the target
+                        # only the footprint's cells can overtake the target
                         d = abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
                         tv = after - lam * float(d)
-                        if fi >= 0 and (fv > tv or (fv == tv and fi < target)):
-                            target = fi
+                        if _footprint_beats(
+                            kind, mu, sigma, span_ptr, span_di, span_lo, span_hi, cell, alt,
+                            rows, cols, lam, coef, half_beta, tv, target,
+                        ):  # fmt: skip
+                            target = _footprint_argmax(
+                                kind, mu, sigma, span_ptr, span_di, span_lo, span_hi, cell,
+                                alt, rows, cols, lam, coef, half_beta,
+                            )[0]  # fmt: skip
                     else:
                         target = _sorted_target(
-                            kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score,
-                            heap, order, state, edits,
+                            kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta,
+                            root_score, heap, order, state, edits,
                         )  # fmt: skip
                 else:
                     target = _belief_target(
@@ -953,7 +1140,7 @@ def search_blackbox(
         _memorise(memo, n_pre, cell, lateral)
         value = _world_value(world, truth, mu0, sigma0, cell, it)
         _backpropagate(tree, depth, value - c_move * lateral)
-        _restore(mu, sigma, mu0, sigma0, edits)
+        _restore(mu, sigma, mu0, sigma0, edits, rows, cols)
     return _root_result(tree)
 
 

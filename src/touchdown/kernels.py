@@ -22,6 +22,10 @@ numba_cache.refresh()  # before anything below is compiled or loaded from the ca
 #: and decrements the count of every array a call binds (atomic operations, ≈ 10 ns a pair),
 #: which in a helper called per cell or per step can cost more than its arithmetic.
 njit_plain = cast(Any, njit)(cache=True, _nrt=False)
+#: :data:`njit_plain` with numpy's error model, for loops meant to compile to vector
+#: instructions: Python's model checks every divisor for zero, a branch that keeps a loop
+#: scalar. A loop compiled so must also index without sign (numba wraps a negative index).
+njit_vector = cast(Any, njit)(cache=True, _nrt=False, error_model="numpy")
 
 #: Action displacements in model §1 order: up, down, left, right, none.
 DI = np.array([-1, 1, 0, 0, 0], dtype=np.int64)

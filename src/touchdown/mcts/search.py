@@ -53,6 +53,7 @@ from touchdown.kernels import cell_score as _cell_score
 from touchdown.kernels import frozen_target as _frozen_target
 from touchdown.kernels import move as _move
 from touchdown.kernels import njit_plain as _njit_plain
+from touchdown.kernels import njit_vector as _njit_vector
 from touchdown.kernels import row_bounds as _row_bounds
 from touchdown.kernels import step_toward as _step_toward
 from touchdown.mcts.rng import NORMAL_TABLE, normal_at
@@ -689,7 +690,7 @@ def _world_value(
     return truth[idx]
 
 
-@njit(cache=True, _nrt=False, error_model="numpy")
+@_njit_vector
 def _look_span(
     mu: np.ndarray,
     sigma: np.ndarray,
@@ -806,7 +807,7 @@ def _look(
     return True
 
 
-@njit(cache=True, _nrt=False, error_model="numpy")
+@_njit_vector
 def _span_beats(
     kind: int,
     mu: np.ndarray,
@@ -834,7 +835,7 @@ def _span_beats(
         idx = np.uint64(first) + t
         d = dist + abs(col + np.int64(t) - cj)
         v = _cell_score(kind, mu[idx], sigma[idx], coef, half_beta, 0.0) - lam * float(d)
-        hit |= (d <= alt) & ((v > tv) | ((v == tv) & (np.int64(idx) < target)))
+        hit |= bool((d <= alt) & ((v > tv) | ((v == tv) & (np.int64(idx) < target))))
     return hit
 
 

@@ -57,6 +57,26 @@ def test_compiled_equals_reference(sensor, variant, score):
         np.testing.assert_allclose(result.q, q, atol=1e-9)
 
 
+@pytest.mark.parametrize("variant", ["belief", "blackbox"])
+@pytest.mark.parametrize("sensor", ["designed", "gaussian"])
+def test_compiled_equals_reference_with_a_cone_wider_than_the_reachable_set(sensor, variant):
+    """θ = 1.2 (tan θ > 1/√2): a footprint holds cells farther than alt in L1, which a look
+    writes but no target search may pick; from the corners the spans are clipped too."""
+    p = td.Params(rows=7, cols=6, z0=8, z_upd=6, k=4, sigma_noise=3, sensor=sensor, theta=1.2)
+    t = td.make_terrain(p, 2, 4)
+    for score in ("mean", "cvar"):
+        settings = MCTSSettings(iterations=60, rollout_score=score, seed=9)
+        for cell, z in (((0, 0), 5), ((6, 5), 3), ((3, 2), 7)):
+            b = sensed_belief(t, p, cell, z)
+            policy = MCTSPolicy(variant, p, t, settings)
+            result = policy.search(b, cell, z)
+            key = policy.last_key
+            action, q, n = reference_search(variant, b, cell, z, p, t, settings, key=key)
+            assert result.action == action
+            assert list(result.visits) == n
+            np.testing.assert_allclose(result.q, q, atol=1e-9)
+
+
 def test_belief_is_deterministic_per_seed_and_seeds_differ():
     p = td.Params(rows=12, cols=12, z0=12, z_upd=10, sigma_noise=5)
     t = td.make_terrain(p, 0, 5)

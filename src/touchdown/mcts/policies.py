@@ -53,7 +53,9 @@ def footprint_spans(
     """The footprints of :func:`footprint_offsets` as row spans, for writing them row by row.
 
     Returns ``(ptr, di, lo, hi)``: altitude z's footprint is the cells (i + di[k], j + dj) with
-    lo[k] ≤ dj ≤ hi[k], for k in ``ptr[z]:ptr[z + 1]``. Each row of a disc is one span.
+    lo[k] ≤ dj ≤ hi[k], for k in ``ptr[z]:ptr[z + 1]``. Each row of a disc is one span, and
+    the spans of an altitude come in increasing di, so a walk over them is row-major (the
+    searches' ties to the lower index rely on it).
     """
     ptr = [0]
     all_di: list[int] = []

@@ -14,10 +14,11 @@ the root's choice) and the greedy rollout step:
   objective rises by λ_travel per step and no other cell's rises more), so a rollout is one
   argmax over the reachable set, memoised per (cell, altitude).
 - :func:`search_blackbox` — the belief is sensed (§3, with the true refinement) after every
-  simulated step; a working copy of the root belief is edited in place, the cells an
-  iteration changed are listed, and they are reset to the root belief when it ends. With a
-  cell-local score only footprint cells change their score, so the rollout target is updated
-  from the footprint alone, while the look writes it.
+  simulated step; a working copy of the root belief is edited in place: a look writes its
+  whole footprint row span by row span, in loops compiled to vector instructions, and the
+  rows' column hulls written in an iteration are reset to the root belief when it ends.
+  With a cell-local score only footprint cells change their score, so the rollout target is
+  updated from the footprint alone (:func:`_footprint_beats`, :func:`_footprint_argmax`).
 - :func:`search_blackbox_local` — the same search for a cell-local score on a descent, where
   a sensed cell's belief is fixed by the lowest altitude that sensed it: the belief is kept
   lazily as one altitude tag per cell (no undo log), the footprint's best cell is cached per
@@ -577,7 +578,6 @@ def _sorted_target(
     sigma: np.ndarray,
     cell: int,
     alt: int,
-    rows: int,
     cols: int,
     lam: float,
     coef: float,
@@ -893,10 +893,10 @@ def _footprint_argmax(
     lam: float,
     coef: float,
     half_beta: float,
-) -> tuple[int, float]:
+) -> int:
     """The best cell of F(cell, alt) ∩ R(cell, alt) by ρ − λ·d on the current belief, ties
-    (−inf included) to the lower index, NaN never, as (cell, objective); (−1, −inf) when
-    there is none.
+    (−inf included) to the lower index (the spans come in row-major order), NaN never; −1
+    when there is none.
 
     Just after a look at (cell, alt) that did not lower the target's score, only these cells
     can overtake the target: every other cell's objective rose by at most λ, the target's by
@@ -921,7 +921,7 @@ def _footprint_argmax(
             if v == v and (best_idx < 0 or v > best):
                 best = v
                 best_idx = idx
-    return best_idx, best
+    return best_idx
 
 
 @_njit_plain
@@ -1092,7 +1092,7 @@ def search_blackbox(
         if alt > 0:
             if local:
                 target = _sorted_target(
-                    kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta, root_score,
+                    kind, mu, sigma, cell, alt, cols, lam, coef, half_beta, root_score,
                     heap, order, state, edits,
                 )  # fmt: skip
             else:
@@ -1128,10 +1128,10 @@ def search_blackbox(
                             target = _footprint_argmax(
                                 kind, mu, sigma, span_ptr, span_di, span_lo, span_hi, cell,
                                 alt, rows, cols, lam, coef, half_beta,
-                            )[0]  # fmt: skip
+                            )  # fmt: skip
                     else:
                         target = _sorted_target(
-                            kind, mu, sigma, cell, alt, rows, cols, lam, coef, half_beta,
+                            kind, mu, sigma, cell, alt, cols, lam, coef, half_beta,
                             root_score, heap, order, state, edits,
                         )  # fmt: skip
                 else:
@@ -1167,7 +1167,7 @@ def _tagged_score(
 
     ``a`` is the altitude of the cell's lowest sensing in iteration ``it`` (0: none, the cell
     still has its root score ``root_s``); then μ = prior + w(a)·Δ and σ = σ_new(a), with
-    w_a = w(a), s_a = σ_new(a), in the floating-point order of :func:`_look`:
+    w_a = w(a), s_a = σ_new(a), in the floating-point order of :func:`_look_span`:
     Δ is the true refinement ``ref_i``, or on a drawn world (``sampled``, mcts-belief)
     Ỹ − prior with Ỹ = μ0 + σ0·N. Scalars only, so a call costs no reference counting.
     """
@@ -1554,7 +1554,7 @@ def search_blackbox_local(
                     sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 if after >= before:
-                    # only footprint cells can overtake the target (as argued in _look)
+                    # only footprint cells can overtake the target (as argued in _footprint_argmax)
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))

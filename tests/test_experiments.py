@@ -234,6 +234,9 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path: Path, capsys) -> None:
     assert "--resume" in capsys.readouterr().err
     assert main([*argv, "--out", str(out), "--resume"]) == 0  # nothing left to run
     assert len(load_episodes(out)) == 2 * 14
+    assert "## Every study and regime" in (out / "REPORT.md").read_text()
+    assert main([*argv, "--out", str(out), "--resume", "--no-studies"]) == 0
+    assert "## Every study and regime" not in (out / "REPORT.md").read_text()
 
 
 def test_report_of_an_experiment_without_the_papers_policies(tmp_path: Path) -> None:

@@ -126,6 +126,14 @@ def run(experiment: str, **options: Any) -> None:
     _run(experiment, **options)
 
 
+_no_studies_option = click.option(
+    "--no-studies",
+    is_flag=True,
+    help="Leave out the per-study section of the report (one table and figure per study and "
+    "regime; slow at 20,000 grids per regime).",
+)
+
+
 @cli.command()
 @click.argument("out", type=click.Path(file_okay=False))
 @click.option(
@@ -137,12 +145,7 @@ def run(experiment: str, **options: Any) -> None:
     type=click.Path(dir_okay=False, exists=True),
     help="Rewrite this README's headline block from the report's tables.",
 )
-@click.option(
-    "--no-studies",
-    is_flag=True,
-    help="Leave out the per-study section (one table and figure per study and regime; "
-    "slow at 20,000 grids per regime).",
-)
+@_no_studies_option
 def report(out: str, baseline: str | None, readme: str | None, no_studies: bool) -> None:
     """Write OUT/REPORT.md with figures and tables from the stored rows only."""
     from touchdown.experiments.report import write_report
@@ -170,13 +173,14 @@ def report(out: str, baseline: str | None, readme: str | None, no_studies: bool)
     help="Which preset to reproduce.",
 )
 @_run_options
-def reproduce(preset: str, out: str, **options: Any) -> None:
+@_no_studies_option
+def reproduce(preset: str, out: str, no_studies: bool, **options: Any) -> None:
     """Run a preset and write its report: the paper's figures and tables in one command."""
     from touchdown.cli.run import format_summary
     from touchdown.experiments.report import headline_table, write_report
 
     _run(preset, out, **options)
-    path = write_report(out)
+    path = write_report(out, per_study=not no_studies)
     table = headline_table(out)
     if table is not None:
         click.echo("k = 15, sigma_noise = 5:")

@@ -18,7 +18,7 @@ the root's choice) and the greedy rollout step:
   whole footprint row span by row span, in loops compiled to vector instructions, and the
   rows' column hulls written in an iteration are reset to the root belief when it ends.
   With a cell-local score only footprint cells change their score, so the rollout target is
-  updated from the footprint alone (:func:`_footprint_beats`, :func:`_footprint_argmax`).
+  updated from the footprint alone (:func:`_footprint_overtaker`).
 - :func:`search_blackbox_local` — the same search for a cell-local score on a descent, where
   a sensed cell's belief is fixed by the lowest altitude that sensed it: the belief is kept
   lazily as one altitude tag per cell (no undo log), the footprint's best cell is cached per
@@ -840,7 +840,7 @@ def _span_beats(
 
 
 @_njit_plain
-def _footprint_beats(
+def _footprint_overtaker(
     kind: int,
     mu: np.ndarray,
     sigma: np.ndarray,
@@ -857,53 +857,32 @@ def _footprint_beats(
     half_beta: float,
     tv: float,
     target: int,
-) -> bool:
-    """Whether a cell of F(cell, alt) ∩ R(cell, alt) beats the target (:func:`_span_beats`);
-    only then is :func:`_footprint_argmax` needed to find which.
+) -> int:
+    """The cell that replaces the target (objective ``tv``) just after a look at (cell, alt)
+    that did not lower the target's score; −1 when the target stays.
+
+    Only the cells of F(cell, alt) ∩ R(cell, alt) can overtake it: every other cell's
+    objective rose by at most λ, the target's by λ (the step went toward it) or by 0 (it
+    stands on it and stays). Whether one beats it (ρ − λ·d above ``tv``, or equal at a lower
+    index) is an or-reduction per span (:func:`_span_beats`); only then is the best of them
+    searched, ties (−inf included) to the lower index (the spans come in row-major order),
+    NaN never.
     """
     ci = cell // cols
     cj = cell % cols
+    hit = False
     for k in range(span_ptr[alt], span_ptr[alt + 1]):
         i = ci + span_di[k]
-        if i < 0 or i >= rows:
-            continue
         lo = max(cj + span_lo[k], 0)
         hi = min(cj + span_hi[k], cols - 1)
-        if lo <= hi and _span_beats(
+        if 0 <= i < rows and lo <= hi and _span_beats(
             kind, mu, sigma, i * cols + lo, i * cols + hi, abs(span_di[k]), cj, lo, alt, lam,
             coef, half_beta, tv, target,
         ):  # fmt: skip
-            return True
-    return False
-
-
-@_njit_plain
-def _footprint_argmax(
-    kind: int,
-    mu: np.ndarray,
-    sigma: np.ndarray,
-    span_ptr: np.ndarray,
-    span_di: np.ndarray,
-    span_lo: np.ndarray,
-    span_hi: np.ndarray,
-    cell: int,
-    alt: int,
-    rows: int,
-    cols: int,
-    lam: float,
-    coef: float,
-    half_beta: float,
-) -> int:
-    """The best cell of F(cell, alt) ∩ R(cell, alt) by ρ − λ·d on the current belief, ties
-    (−inf included) to the lower index (the spans come in row-major order), NaN never; −1
-    when there is none.
-
-    Just after a look at (cell, alt) that did not lower the target's score, only these cells
-    can overtake the target: every other cell's objective rose by at most λ, the target's by
-    λ (the step went toward it) or by 0 (it stands on it and stays).
-    """
-    ci = cell // cols
-    cj = cell % cols
+            hit = True
+            break
+    if not hit:
+        return -1
     best_idx = -1
     best = -np.inf
     for k in range(span_ptr[alt], span_ptr[alt + 1]):
@@ -1121,14 +1100,12 @@ def search_blackbox(
                         # only the footprint's cells can overtake the target
                         d = abs(target // cols - cell // cols) + abs(target % cols - cell % cols)
                         tv = after - lam * float(d)
-                        if _footprint_beats(
+                        fi = _footprint_overtaker(
                             kind, mu, sigma, span_ptr, span_di, span_lo, span_hi, cell, alt,
                             rows, cols, lam, coef, half_beta, tv, target,
-                        ):  # fmt: skip
-                            target = _footprint_argmax(
-                                kind, mu, sigma, span_ptr, span_di, span_lo, span_hi, cell,
-                                alt, rows, cols, lam, coef, half_beta,
-                            )  # fmt: skip
+                        )  # fmt: skip
+                        if fi >= 0:
+                            target = fi
                     else:
                         target = _sorted_target(
                             kind, mu, sigma, cell, alt, cols, lam, coef, half_beta,
@@ -1554,7 +1531,7 @@ def search_blackbox_local(
                     sigma_new, sampled, key, it, coef, half_beta,
                 )  # fmt: skip
                 if after >= before:
-                    # only footprint cells can overtake the target (as argued in _footprint_argmax)
+                    # only footprint cells can overtake it (as argued in _footprint_overtaker)
                     ci = cell // cols
                     cj = cell % cols
                     tv = after - lam * float(abs(target // cols - ci) + abs(target % cols - cj))

@@ -690,6 +690,38 @@ def _world_value(
     return truth[idx]
 
 
+@njit(cache=True, inline="always")
+def _kalman(mu: np.ndarray, sigma: np.ndarray, idx: int, obs: float, s2: float) -> None:
+    """The gaussian sensor's update of cell ``idx`` by an observation ``obs`` of variance s²,
+    in the floating-point order of :class:`touchdown.sensors.GaussianSensor` (inlined, so
+    that the loops of :func:`_look_span` stay vector loops).
+    """
+    var = sigma[idx] * sigma[idx]
+    gain = var / (var + s2)
+    mu[idx] = mu[idx] + gain * (obs - mu[idx])
+    sigma[idx] = np.sqrt(var * (1.0 - gain))
+
+
+@njit(cache=True, inline="always")
+def _clipped_span(
+    cell: int,
+    k: int,
+    span_di: np.ndarray,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    rows: int,
+    cols: int,
+) -> tuple[int, int, int]:
+    """(row, first column, last column) of footprint span ``k`` around ``cell``, clipped to
+    the grid; the last column is below the first when no cell of the span is on the grid.
+    """
+    i = cell // cols + span_di[k]
+    if i < 0 or i >= rows:
+        return i, 0, -1
+    cj = cell % cols
+    return i, max(cj + span_lo[k], 0), min(cj + span_hi[k], cols - 1)
+
+
 @_njit_vector
 def _look_span(
     mu: np.ndarray,
@@ -726,19 +758,11 @@ def _look_span(
         if sampled:
             for idx in range(lo, hi):
                 y = mu0[idx] + sigma0[idx] * _normal_at(key, it, idx, 0)
-                obs = y + sd * _normal_at(key, it, idx, tag)
-                var = sigma[idx] * sigma[idx]
-                gain = var / (var + s2)
-                mu[idx] = mu[idx] + gain * (obs - mu[idx])
-                sigma[idx] = np.sqrt(var * (1.0 - gain))
+                _kalman(mu, sigma, idx, y + sd * _normal_at(key, it, idx, tag), s2)
                 stamp[idx] = it
         else:
             for idx in range(lo, hi):
-                obs = truth[idx] + sd * _normal_at(key, it, idx, tag)
-                var = sigma[idx] * sigma[idx]
-                gain = var / (var + s2)
-                mu[idx] = mu[idx] + gain * (obs - mu[idx])
-                sigma[idx] = np.sqrt(var * (1.0 - gain))
+                _kalman(mu, sigma, idx, truth[idx] + sd * _normal_at(key, it, idx, tag), s2)
                 stamp[idx] = it
     elif sampled:
         for idx in range(lo, hi):
@@ -781,17 +805,13 @@ def _look(
         return False
     counter = edits.counter
     it = counter[0]
-    ci = cell // cols
-    cj = cell % cols
     w = sensor.weight[alt]
     s_new = sensor.sigma_new[alt]
     s2 = world.variance[alt]
     for k in range(sensor.span_ptr[alt], sensor.span_ptr[alt + 1]):
-        i = ci + sensor.span_di[k]
-        if i < 0 or i >= rows:
-            continue
-        lo = max(cj + sensor.span_lo[k], 0)
-        hi = min(cj + sensor.span_hi[k], cols - 1)
+        i, lo, hi = _clipped_span(
+            cell, k, sensor.span_di, sensor.span_lo, sensor.span_hi, rows, cols
+        )
         if lo > hi:
             continue
         edits.hull_lo[i] = min(edits.hull_lo[i], lo)
@@ -868,14 +888,11 @@ def _footprint_overtaker(
     searched, ties (−inf included) to the lower index (the spans come in row-major order),
     NaN never.
     """
-    ci = cell // cols
     cj = cell % cols
     hit = False
     for k in range(span_ptr[alt], span_ptr[alt + 1]):
-        i = ci + span_di[k]
-        lo = max(cj + span_lo[k], 0)
-        hi = min(cj + span_hi[k], cols - 1)
-        if 0 <= i < rows and lo <= hi and _span_beats(
+        i, lo, hi = _clipped_span(cell, k, span_di, span_lo, span_hi, rows, cols)
+        if lo <= hi and _span_beats(
             kind, mu, sigma, i * cols + lo, i * cols + hi, abs(span_di[k]), cj, lo, alt, lam,
             coef, half_beta, tv, target,
         ):  # fmt: skip
@@ -886,12 +903,10 @@ def _footprint_overtaker(
     best_idx = -1
     best = -np.inf
     for k in range(span_ptr[alt], span_ptr[alt + 1]):
-        i = ci + span_di[k]
-        if i < 0 or i >= rows:
-            continue
+        i, lo, hi = _clipped_span(cell, k, span_di, span_lo, span_hi, rows, cols)
         di = abs(span_di[k])
         row = i * cols
-        for j in range(max(cj + span_lo[k], 0), min(cj + span_hi[k], cols - 1) + 1):
+        for j in range(lo, hi + 1):
             d = di + abs(j - cj)
             if d > alt:
                 continue
@@ -1201,14 +1216,8 @@ def _tag_footprint(
     span_hi: np.ndarray,
 ) -> None:
     """Mark F(cell, alt) as last sensed at the altitude of ``code``, row span by row span."""
-    ci = cell // cols
-    cj = cell % cols
     for k in range(span_ptr[alt], span_ptr[alt + 1]):
-        i = ci + span_di[k]
-        if i < 0 or i >= rows:
-            continue
-        lo = max(cj + span_lo[k], 0)
-        hi = min(cj + span_hi[k], cols - 1)
+        i, lo, hi = _clipped_span(cell, k, span_di, span_lo, span_hi, rows, cols)
         row = i * cols
         for j in range(lo, hi + 1):
             tag[row + j] = code

@@ -270,6 +270,64 @@ def test_lunar_terrain_is_seeded_physical_and_round_trips(tmp_path):
         make_terrain(SMALL, 4, 1, generator="lunar", craters=3)
 
 
+def test_a_sweep_draws_a_lunar_grid_once_for_every_regime_and_keeps_its_maps(monkeypatch):
+    from touchdown import sweep
+
+    monkeypatch.setattr(sweep, "KEPT_TERRAINS", sweep._KeptTerrains(2**30))
+    drawn = []
+    real = sweep.make_terrain
+    monkeypatch.setattr(sweep, "make_terrain", lambda *a, **kw: drawn.append(a) or real(*a, **kw))
+    first = sweep.drawn_terrain(SMALL, 4, 1, "lunar", {})
+    # Other regimes and sensor: the lunar generator reads only rows and cols.
+    again = sweep.drawn_terrain(SMALL.with_(k=15.0, sensor="gaussian"), 4, 1, "lunar", {})
+    assert again is first and len(drawn) == 1
+    fresh = make_terrain(SMALL, 4, 1, generator="lunar")
+    for name in ("prior", "refinement", "slope_deg", "roughness_m"):
+        assert np.array_equal(getattr(first, name), getattr(fresh, name)), name
+    assert first.sigma_noise == fresh.sigma_noise and first.dem is None
+    # What it reads, the grid, the seed and the options each draw anew.
+    for params, seed, grid, options in (
+        (SMALL.with_(rows=SMALL.rows + 2), 4, 1, {}),
+        (SMALL, 5, 1, {}),
+        (SMALL, 4, 2, {}),
+        (SMALL, 4, 1, {"rock_abundance": 0.0}),
+    ):
+        other = sweep.drawn_terrain(params, seed, grid, "lunar", options)
+        assert other is not first and not np.array_equal(other.prior, first.prior)
+    assert len(drawn) == 5
+
+
+def test_a_generator_that_does_not_say_what_it_reads_is_drawn_every_time(monkeypatch):
+    from touchdown import sweep, terrain
+
+    calls = []
+
+    def flat(rng, params):
+        calls.append(params.sigma_noise)
+        return Terrain(prior=np.full(params.shape, 5.0), refinement=rng.normal(size=params.shape))
+
+    monkeypatch.setitem(terrain.TERRAIN_GENERATORS, "flat", flat)
+    for _ in range(2):
+        sweep.drawn_terrain(SMALL, 0, 0, "flat", {})
+    assert len(calls) == 2
+    with pytest.raises(TouchdownError, match="reads unknown parameter 'altitude'"):
+        terrain.register_generator("flat", reads=("rows", "altitude"))
+
+
+def test_kept_terrains_stay_under_their_byte_limit():
+    from touchdown.sweep import _KeptTerrains
+
+    land = make_terrain(SMALL, 0, 0)
+    size = land.prior.nbytes + land.refinement.nbytes
+    kept = _KeptTerrains(3 * size)
+    for key in range(5):
+        kept.put(key, land)
+    assert list(kept.terrains) == [2, 3, 4] and kept.nbytes == 3 * size
+    assert kept.get(2) is land and kept.get(0) is None
+    kept.put(5, land)  # 2 was used last, so 3 goes first
+    assert list(kept.terrains) == [4, 2, 5]
+
+
 def test_terrain_refuses_a_hazard_layer_of_another_shape():
     with pytest.raises(TouchdownError, match="slope_deg has shape"):
         Terrain(prior=np.zeros((3, 3)), refinement=np.zeros((3, 3)), slope_deg=np.zeros((2, 3)))

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import dataclasses
+from collections import OrderedDict
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -14,7 +16,7 @@ from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
 from touchdown.policies import PolicySpec
 from touchdown.simulate import run_episode, step_ms
-from touchdown.terrain import Terrain, make_terrain
+from touchdown.terrain import GENERATOR_READS, Terrain, make_terrain, terrain_generators
 
 #: Columns of the per-episode table, in order.
 EPISODE_COLUMNS: tuple[str, ...] = (
@@ -84,7 +86,7 @@ def episode_rows(
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
     if terrain != "smooth" or terrain_options:
         for n, grid in enumerate(grids):
-            land = make_terrain(params, seed, grid, generator=terrain, **(terrain_options or {}))
+            land = drawn_terrain(params, seed, grid, terrain, terrain_options or {})
             run_params = land.params_for(params)
             plans = _plans(specs, run_params, batched and not calibration)
             _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, terrain)
@@ -96,6 +98,71 @@ def episode_rows(
         terrains = [make_terrain(params, seed, grid) for grid in block]
         _run_block(params, specs, plans, block, terrains, lo, calibration, rows_of, terrain)
     return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
+
+
+class _KeptTerrains:
+    """Terrains of the generators that declared the parameters they read, kept across the
+    tasks a process runs, least recently used first out past ``limit`` bytes of maps.
+    """
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.terrains: OrderedDict[Hashable, Terrain] = OrderedDict()
+        self.nbytes = 0
+
+    def get(self, key: Hashable) -> Terrain | None:
+        land = self.terrains.get(key)
+        if land is not None:
+            self.terrains.move_to_end(key)
+        return land
+
+    def put(self, key: Hashable, land: Terrain) -> None:
+        self.terrains[key] = land
+        self.nbytes += _terrain_bytes(land)
+        while len(self.terrains) > 1 and self.nbytes > self.limit:
+            _, old = self.terrains.popitem(last=False)
+            self.nbytes -= _terrain_bytes(old)
+
+
+def _terrain_bytes(land: Terrain) -> int:
+    layers = (land.prior, land.refinement, land.slope_deg, land.roughness_m)
+    return sum(layer.nbytes for layer in layers if layer is not None)
+
+
+#: The terrains :func:`drawn_terrain` keeps (256 MiB of maps; the DEM itself is not kept).
+KEPT_TERRAINS = _KeptTerrains(256 * 2**20)
+
+
+def drawn_terrain(
+    params: Params, seed: int, grid: int, generator: str, options: Mapping[str, Any]
+) -> Terrain:
+    """Grid ``grid`` of base seed ``seed`` from ``generator``, drawn once per process for
+    all the regimes that share what it reads.
+
+    A lunar DEM costs about 80 ms and the physical studies draw each grid once per regime,
+    sensor and study, so a generator registered with ``reads``
+    (:func:`touchdown.terrain.register_generator`) has its terrains kept in
+    :data:`KEPT_TERRAINS`, keyed by the generator, seed, grid, options and the parameters it
+    reads. The kept copy drops the DEM itself (1.4 MB a grid; no episode reads it): in every
+    map an episode reads it is :func:`touchdown.terrain.make_terrain`'s terrain. Other
+    generators draw every time.
+    """
+    reads = GENERATOR_READS.get(generator) if generator in terrain_generators() else None
+    if reads is None:
+        return make_terrain(params, seed, grid, generator=generator, **options)
+    key = (
+        generator,
+        seed,
+        grid,
+        tuple(getattr(params, name) for name in reads),
+        tuple(sorted((name, repr(value)) for name, value in options.items())),
+    )
+    land = KEPT_TERRAINS.get(key)
+    if land is None:
+        drawn = make_terrain(params, seed, grid, generator=generator, **options)
+        land = dataclasses.replace(drawn, dem=None, dem_pixel_m=None)
+        KEPT_TERRAINS.put(key, land)
+    return land
 
 
 def _plans(specs: Sequence[PolicySpec], params: Params, batched: bool) -> list[Any]:

@@ -28,6 +28,10 @@ TerrainGenerator = Callable[..., "Terrain"]
 PRIOR_GENERATORS: dict[str, Generator] = {}
 REFINEMENT_GENERATORS: dict[str, Generator] = {}
 TERRAIN_GENERATORS: dict[str, TerrainGenerator] = {}
+#: The :class:`Params` fields a whole-terrain generator reads, for those that declared them
+#: (``register_generator(name, reads=...)``): its terrains then depend on nothing else but
+#: the seed, the grid and the options, so a sweep may draw each one once for every regime.
+GENERATOR_READS: dict[str, tuple[str, ...]] = {}
 #: Optional hazard layers of a terrain built from a DEM (``[rows, cols]``, NaN = no data).
 HAZARD_LAYERS = ("slope_deg", "roughness_m")
 
@@ -67,11 +71,26 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
     return TERRAIN_GENERATORS
 
 
-def register_generator(name: str) -> Callable[[TerrainGenerator], TerrainGenerator]:
-    """Register a whole-terrain generator ``fn(rng, params, **options) -> Terrain`` (decorator)."""
+def register_generator(
+    name: str, reads: tuple[str, ...] | None = None
+) -> Callable[[TerrainGenerator], TerrainGenerator]:
+    """Register a whole-terrain generator ``fn(rng, params, **options) -> Terrain`` (decorator).
+
+    ``reads`` names the :class:`Params` fields ``fn`` reads (e.g. ``("rows", "cols")``); with
+    it, a sweep draws grid g once for all the regimes it runs (σ_noise, k, the sensor) instead
+    of once per regime. Leave it out when unsure: the terrain is then drawn every time.
+    """
+    if reads is not None:
+        unknown = sorted(set(reads) - {f.name for f in dataclasses.fields(Params)})
+        if unknown:
+            raise TouchdownError(f"generator {name!r} reads unknown parameter {unknown[0]!r}")
 
     def decorate(fn: TerrainGenerator) -> TerrainGenerator:
         TERRAIN_GENERATORS[name] = fn
+        if reads is None:
+            GENERATOR_READS.pop(name, None)
+        else:
+            GENERATOR_READS[name] = tuple(reads)
         return fn
 
     return decorate

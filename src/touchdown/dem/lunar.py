@@ -172,7 +172,7 @@ def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> A
     return dem
 
 
-@register_generator("lunar")
+@register_generator("lunar", reads=("rows", "cols"))
 def lunar_terrain(rng: np.random.Generator, params: Params, **options: Any) -> Terrain:
     """A ``lunar`` terrain of the parameters' grid size; ``options`` are
     :class:`LunarParams` fields.

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from touchdown import kernels
+from touchdown.calibration import CoverageTally
 from touchdown.engine import batch_spec, oracle_values, run_batch
 from touchdown.grid import step_toward_table
 from touchdown.params import Params
@@ -39,12 +40,19 @@ def assert_engine_is_run_episode(spec_text, params, terrains):
         return
     assert plan is not None, spec_text
     result = run_batch(plan, terrains)
+    tallied = run_batch(plan, terrains, calibration=True)
+    assert result.tally is None
     for g, terrain in enumerate(terrains):
-        record = run_episode(spec, terrain, params)
+        tally = CoverageTally(terrain, params)
+        record = run_episode(spec, terrain, params, observe=tally)
         where = (spec_text, params.sensor, params.k, params.sigma_noise, params.shape, g)
-        assert tuple(int(v) for v in result.landing_cell[g]) == record.landing_cell, where
-        assert result.landing_value[g] == record.landing_value, where  # bit-identical
-        assert result.lateral_moves[g] == record.lateral_moves, where
+        for run in (result, tallied):
+            assert tuple(int(v) for v in run.landing_cell[g]) == record.landing_cell, where
+            assert run.landing_value[g] == record.landing_value, where  # bit-identical
+            assert run.lateral_moves[g] == record.lateral_moves, where
+        # the calibration tallies of every look, oracle-exact's (which ignores them) too
+        assert tallied.tally is not None
+        assert list(tallied.tally[g]) == [*tally.looked, *tally.covered], where
 
 
 @pytest.mark.parametrize("sensor", ["designed", "gaussian"])

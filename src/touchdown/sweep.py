@@ -72,9 +72,9 @@ def episode_rows(
     moves; its ``step_ms_mean`` and ``step_ms_median`` are then both the block's kernel time per
     decision (looks included: the kernel does not time decisions one by one) and ``step_ms``
     is None. Every other policy (custom scores, MCTS) runs through ``run_episode``, and
-    ``step_ms`` holds each of its decisions' times in ms. With ``calibration`` every
-    episode runs through ``run_episode`` and its row also carries the
-    :class:`touchdown.calibration.CoverageTally` of its looks.
+    ``step_ms`` holds each of its decisions' times in ms. With ``calibration`` every row also
+    carries the :class:`touchdown.calibration.CoverageTally` of its episode's looks (counted
+    by the batched engine as ``run_episode(..., observe=tally)`` counts them).
 
     ``terrain`` names the whole-terrain generator (``smooth``, model §2's default, is drawn
     exactly as before). A generator whose terrains carry their own ``sigma_noise``
@@ -88,10 +88,10 @@ def episode_rows(
         for n, grid in enumerate(grids):
             land = drawn_terrain(params, seed, grid, terrain, terrain_options or {})
             run_params = land.params_for(params)
-            plans = _plans(specs, run_params, batched and not calibration)
+            plans = _plans(specs, run_params, batched)
             _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, terrain)
         return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
-    plans = _plans(specs, params, batched and not calibration and bool(grids))
+    plans = _plans(specs, params, batched and bool(grids))
     chunk = _chunk_size(params)
     for lo in range(0, len(grids), chunk):
         block = grids[lo : lo + chunk]
@@ -196,14 +196,17 @@ def _run_block(
     for s, spec in enumerate(specs):
         plan = plans[s]
         if plan is not None:
-            result = run_batch(plan, stacked)
+            result = run_batch(plan, stacked, calibration)
             ms = result.seconds * 1e3 / (len(block) * params.z0)
             for g, grid in enumerate(block):
-                rows_of[(lo + g, s)] = _row(
+                row = _row(
                     params, grid, spec, float(result.landing_value[g]), oracle[g],
                     int(result.lateral_moves[g]), int(result.landing_cell[g, 0]),
                     int(result.landing_cell[g, 1]), ms, ms, terrain_name,
                 )  # fmt: skip
+                if result.tally is not None:
+                    row.update(zip(CALIBRATION_COLUMNS, map(int, result.tally[g]), strict=True))
+                rows_of[(lo + g, s)] = row
             continue
         for g, (grid, land) in enumerate(zip(block, terrains, strict=True)):
             tally = CoverageTally(land, params) if calibration else None

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown import kernels
+from touchdown.calibration import BANDS, Z90
 from touchdown.engine import batch
 from touchdown.grid import footprint_offsets
 from touchdown.params import Params
@@ -61,6 +62,9 @@ class BatchResult:
         landing_value: ``[G]`` v = Y(landing) − c_move × lateral moves (§1).
         lateral_moves: ``[G]`` lateral actions, saturated ones included.
         seconds: Wall time of the kernel call (all G episodes, looks included).
+        tally: ``[G, 2 · BANDS]`` calibration counts of each episode's looks, the
+            ``looked`` then the ``covered`` of :class:`touchdown.calibration.CoverageTally`
+            (``run_batch(..., calibration=True)``), else ``None``.
 
     """
 
@@ -68,6 +72,7 @@ class BatchResult:
     landing_value: NDArray[np.float64]
     lateral_moves: NDArray[np.int64]
     seconds: float
+    tally: NDArray[np.int64] | None = None
 
 
 def _sensor_code(params: Params) -> int | None:
@@ -143,9 +148,10 @@ class Block:
         return self._noise[z0]
 
 
-def _kernel_args(plan: BatchSpec, block: Block) -> tuple[Any, ...]:
+def _kernel_args(plan: BatchSpec, block: Block, calibration: bool = False) -> tuple[Any, ...]:
     p = plan.params
-    if plan.sensor == batch.SENSOR_GAUSSIAN and plan.mode != batch.MODE_ORACLE:
+    looks = plan.mode != batch.MODE_ORACLE or calibration
+    if plan.sensor == batch.SENSOR_GAUSSIAN and looks:
         noise = block.noise(p.z0)
     else:
         noise = np.zeros((len(block.terrains), 1, 1))
@@ -159,6 +165,7 @@ def _kernel_args(plan: BatchSpec, block: Block) -> tuple[Any, ...]:
         p.start_cell[0] * p.cols + p.start_cell[1], float(p.c_move), float(p.travel_weight),
         float(p.lambda_explore), float(plan.coef), 0.5 * p.beta, float(p.sigma_noise), off_ptr,
         off_di, off_dj, weight, sigma_new, variance, np.sqrt(variance),
+        np.zeros((len(block.terrains), 2 * BANDS if calibration else 0), dtype=np.int64), Z90,
     )  # fmt: skip
 
 
@@ -182,9 +189,13 @@ def load_kernels() -> None:
     batch.oracle_values(block.truth, 2, 2, 0, 2, 0.01)
 
 
-def run_batch(plan: BatchSpec, terrains: list[Terrain] | Block) -> BatchResult:
+def run_batch(
+    plan: BatchSpec, terrains: list[Terrain] | Block, calibration: bool = False
+) -> BatchResult:
     """Run the policy ``plan`` on every terrain (each of ``plan.params``' shape); a
-    :class:`Block` saves restacking the terrains for every policy.
+    :class:`Block` saves restacking the terrains for every policy. With ``calibration`` the
+    result also carries each episode's calibration tallies (model §10), as
+    ``run_episode(..., observe=CoverageTally(...))`` counts them.
     """
     load_kernels()
     p = plan.params
@@ -192,12 +203,12 @@ def run_batch(plan: BatchSpec, terrains: list[Terrain] | Block) -> BatchResult:
     for t in block.terrains:
         if t.shape != p.shape:
             raise ValueError(f"terrain shape {t.shape} does not match params {p.shape}")
-    args = _kernel_args(plan, block)
+    args = _kernel_args(plan, block, calibration)
     t0 = time.perf_counter()
     land, value, lateral = batch.run_block(*args)
     seconds = time.perf_counter() - t0
     cells = np.stack([land // p.cols, land % p.cols], axis=1)
-    return BatchResult(cells, value, lateral, seconds)
+    return BatchResult(cells, value, lateral, seconds, args[-2] if calibration else None)
 
 
 def oracle_values(terrains: list[Terrain] | Block, params: Params) -> NDArray[np.float64]:

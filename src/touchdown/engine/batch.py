@@ -133,6 +133,46 @@ def _sense(
 
 
 @njit(cache=True)
+def _tally(
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    truth: np.ndarray,
+    cell: int,
+    z: int,
+    z_upd: int,
+    rows: int,
+    cols: int,
+    off_ptr: np.ndarray,
+    off_di: np.ndarray,
+    off_dj: np.ndarray,
+    sigma_noise: float,
+    z90: float,
+    tally: np.ndarray,
+) -> None:
+    """The calibration count of :class:`touchdown.calibration.CoverageTally` just after the
+    look at (cell, z), for 1 ≤ z < z_upd: ``tally[b]`` partly known footprint cells
+    (0 < σ < σ_noise) of band b, ``tally[bands + b]`` those with |Y − μ| ≤ z90·σ.
+    """
+    if z < 1 or z >= z_upd:
+        return
+    bands = tally.shape[0] // 2
+    band = min(bands - 1, bands * (z - 1) // z_upd)
+    ci = cell // cols
+    cj = cell % cols
+    for k in range(off_ptr[z], off_ptr[z + 1]):
+        i = ci + off_di[k]
+        j = cj + off_dj[k]
+        if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        c = i * cols + j
+        s = sigma[c]
+        if 0.0 < s < sigma_noise:
+            tally[band] += 1
+            if abs(truth[c] - mu[c]) <= z90 * s:
+                tally[bands + band] += 1
+
+
+@njit(cache=True)
 def _refinable(sensor: int, s: float, z: int, sigma_new: np.ndarray, variance: np.ndarray) -> float:
     """σ − σ'_z of one cell: what a look at z would remove from its σ (§5, §10)."""
     if sensor == SENSOR_DESIGNED:
@@ -435,6 +475,8 @@ def run_block(
     sigma_new: np.ndarray,
     variance: np.ndarray,
     scale: np.ndarray,
+    tally: np.ndarray,
+    z90: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run one policy on G grids; returns (landing cell ``[G]``, landing value ``[G]``,
     lateral moves ``[G]``).
@@ -467,9 +509,14 @@ def run_block(
         sigma_new: ``[z0 + 1]`` σ_noise·(1 − w(z)) (the designed σ after a look).
         variance: ``[z0 + 1]`` s(z)² of the gaussian sensor (inf: no information).
         scale: ``[z0 + 1]`` s(z).
+        tally: ``[G, 2 · bands]`` int64, written with the calibration counts of each episode's
+            looks (:func:`_tally`, every policy's looks, ``oracle-exact``'s too), or
+            ``[G, 0]`` for none.
+        z90: Half-width of the central 90 % interval in σ (:data:`touchdown.calibration.Z90`).
 
     """
     n_grids = prior.shape[0]
+    calibrate = tally.shape[1] > 0
     n_cells = rows * cols
     land = np.empty(n_grids, dtype=np.int64)
     value = np.empty(n_grids, dtype=np.float64)
@@ -497,7 +544,19 @@ def run_block(
         lateral = 0
         if mode == MODE_ORACLE:
             goal = oracle_target(truth[g], rows, cols, start, z0, c_move)[0]
-            for _ in range(z0):
+            if calibrate:
+                mu[:] = prior[g]
+                sigma[:] = sigma_noise
+            for z in range(z0, 0, -1):
+                if calibrate and z <= z_upd:  # the looks the oracle ignores, for the tallies
+                    _sense(
+                        sensor, mu, sigma, prior[g], refinement[g], truth[g], noise[g], cell, z,
+                        rows, cols, off_ptr, off_di, off_dj, weight, sigma_new, variance, scale,
+                    )  # fmt: skip
+                    _tally(
+                        mu, sigma, truth[g], cell, z, z_upd, rows, cols, off_ptr, off_di,
+                        off_dj, sigma_noise, z90, tally[g],
+                    )  # fmt: skip
                 a = NONE if cell == goal else step_toward(cell, goal, rows, cols)
                 if a != NONE:
                     lateral += 1
@@ -518,6 +577,11 @@ def run_block(
                         sensor, mu, sigma, prior[g], refinement[g], truth[g], noise[g], cell, z,
                         rows, cols, off_ptr, off_di, off_dj, weight, sigma_new, variance, scale,
                     )  # fmt: skip
+                    if calibrate:
+                        _tally(
+                            mu, sigma, truth[g], cell, z, z_upd, rows, cols, off_ptr, off_di,
+                            off_dj, sigma_noise, z90, tally[g],
+                        )  # fmt: skip
                 add_gain = False
                 if use_gain:
                     add_gain = _gains(

@@ -265,6 +265,18 @@ def _policy_refusals(terrain_file):
             [*episode, "--policy", "mcts-mean:alpha=0.3"],
             "alpha does not apply to policy 'mcts-mean'",
         ),
+        "the score's beta on mean": (
+            [*episode, "--policy", "mean:beta=1"],
+            "beta does not apply to policy 'mean'",
+        ),
+        "the score's beta on cvar": (
+            [*episode, "--policy", "cvar:explore:beta=1"],
+            "beta does not apply to policy 'cvar'",
+        ),
+        "a policy listed twice in compare": (
+            ["compare", "--grids", 1, "--policies", "cvar:alpha=0.8,mean,cvar:alpha=0.80"],
+            "policy 'cvar:alpha=0.8' is listed twice",
+        ),
         "iterations on mean": (
             [*episode, "--policy", "mean", "--iterations", 5],
             "iterations does not apply to policy 'mean'",
@@ -292,6 +304,9 @@ def _policy_refusals(terrain_file):
         "alpha on mean",
         "alpha on an exploratory entropic planner",
         "alpha in the spec of mcts-mean",
+        "the score's beta on mean",
+        "the score's beta on cvar",
+        "a policy listed twice in compare",
         "iterations on mean",
         "exploration constant on cvar",
         "explore on an MCTS policy",
@@ -334,6 +349,14 @@ def test_policies_lists_aliases_and_unknown_policy_names_them(capsys, terrain_fi
     assert set(POLICY_ALIASES) <= listed and "heuristics" in listed
     code, _, err = run(capsys, "episode", "--terrain", terrain_file, "--policy", "nope")
     assert code == 2 and "aliases: heuristics" in err
+
+
+def test_bare_touchdown_prints_the_whole_help(capsys):
+    code, out, err = run(capsys)
+    assert code == 2 and out == ""
+    lines = err.splitlines()
+    assert lines[0].startswith("Usage: touchdown") and "Commands:" in lines
+    assert any(line.split()[:1] == ["reproduce"] for line in lines)
 
 
 def test_compare_expands_an_alias(capsys):

@@ -430,6 +430,18 @@ def test_bad_dem_options_are_one_line(tmp_path, capsys, extra, words):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "extra",
+    [["--save-dem", "x.tif"], ["--cell-size", 3], ["--orbital-gsd", 2], ["--pixel-size", 0.5]],
+)
+def test_a_dem_option_without_a_dem_is_refused_not_ignored(tmp_path, capsys, extra):
+    out = tmp_path / "t.npz"
+    code, _, err = run(capsys, "terrain", "--seed", 1, "--out", out, *extra)
+    assert code == 2 and err.count("\n") == 1
+    assert f"{extra[0]} needs a DEM (--dem or --generator lunar)" in err
+    assert not out.exists() and not (tmp_path / "x.tif").exists()
+
+
 def test_box_rock_on_a_tilted_plane_shows_in_every_pad_that_covers_it():
     pixel, cell, pad, h = 0.2, 4.0, 6.0, 0.5
     dem = plane((200, 200), pixel, 6.0, 120.0)

@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 
 import touchdown
 from touchdown import Params, PolicySpec, SiteSelectionEnv, build_policy, make_terrain
-from touchdown.env import ENV_ID, belief_of
+from touchdown.env import ENV_ID, PolicyAgent, belief_of
 from touchdown.errors import TouchdownError
 from touchdown.simulate import run_episode
 
@@ -238,3 +238,12 @@ def test_bad_use_is_refused():
         env.step(4)
     with pytest.raises(TouchdownError, match="bad environment parameter"):
         SiteSelectionEnv(altitude=3)
+    for grid in (-1, 1.5, True, "2"):
+        with pytest.raises(TouchdownError, match=r"options\['grid'\] must be an integer >= 0"):
+            env.reset(seed=0, options={"grid": grid})
+    with pytest.raises(TouchdownError, match="unknown terrain prior 'ridges'"):
+        SiteSelectionEnv(prior="ridges", **SMALL)  # refused when made, not at the first reset
+    with pytest.raises(TouchdownError, match="unknown terrain generator 'moon'"):
+        SiteSelectionEnv(generator="moon", **SMALL)
+    with pytest.raises(TouchdownError, match="'decode' does not run under .* sensor 'gaussian'"):
+        PolicyAgent("decode", SiteSelectionEnv(sensor="gaussian", **SMALL))

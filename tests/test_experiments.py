@@ -134,6 +134,68 @@ def test_dask_address_joins_a_running_cluster(tmp_path: Path) -> None:
     )
 
 
+def test_an_unreachable_scheduler_is_refused_before_the_estimate_or_any_file(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    from touchdown.cli import main
+
+    def refuse(address, timeout):
+        raise OSError(f"connection to {address} refused")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+    toml = tmp_path / "small.toml"
+    toml.write_text(
+        'name = "small"\n[[study]]\nname = "a"\ngrids = 2\nk = [4]\n'
+        'sigma_noise = [2]\npolicies = ["mean"]\n'
+    )
+    out = tmp_path / "out"
+    args = ["run", str(toml), "--out", str(out), "--executor", "dask"]
+    assert main([*args, "--address", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in err
+    assert "estimated time" not in err  # refused before the timed pilot
+    assert not out.exists()
+
+
+def test_import_brings_a_users_score_to_the_command_line_and_to_dask_workers(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    pytest.importorskip("dask.distributed")
+    import sys
+
+    from touchdown import plugins
+    from touchdown.cli import main
+    from touchdown.scores import SCORES
+
+    (tmp_path / "td_plugin_lcb.py").write_text(
+        "import touchdown as td\n\n"
+        "@td.register_score('lcb-two')\n"
+        "def lcb(mu, sigma, reachable, *, beta, alpha):\n"
+        "    return mu - 2.0 * sigma\n"
+    )
+    (tmp_path / "s.toml").write_text(
+        'name = "s"\n[[study]]\nname = "a"\ngrids = 3\nk = [4]\nsigma_noise = [2]\n'
+        'policies = ["lcb-two", "mean"]\n'
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(plugins, "LOADED", [])
+    try:
+        run = ["run", "s.toml", "--executor", "dask", "--workers", "1"]
+        assert main([*run, "--out", "without"]) == 2
+        assert "unknown policy 'lcb-two'" in capsys.readouterr().err
+        # the Dask worker is a fresh interpreter: it knows the score only by importing it
+        assert main(["--import", "td_plugin_lcb", *run, "--out", "with"]) == 0
+        rows = load_episodes(tmp_path / "with")
+        assert sorted(set(rows["policy"])) == ["lcb-two", "mean"] and len(rows) == 6
+        assert main(["--import", "no_such_module_here", *run, "--out", "x"]) == 2
+        err = capsys.readouterr().err
+        assert "cannot import module 'no_such_module_here' given to --import" in err
+    finally:
+        SCORES.pop("lcb-two", None)
+        sys.modules.pop("td_plugin_lcb", None)
+
+
 def test_existing_results_need_resume(tmp_path: Path) -> None:
     experiment = parse_experiment(SMALL, "small")
     run_experiment(experiment, tmp_path, executor="serial", progress=False)

@@ -118,6 +118,11 @@ def test_compare_api_pairs_on_grids() -> None:
     table = touchdown.summarize(result.rows, beta=0.5)
     assert table["n"].tolist() == [12, 12]
     assert isinstance(touchdown.summarize(np.arange(5.0), 0.5), touchdown.Summary)
+    # one policy twice (its rows would pool as one) or one grid twice is refused
+    with pytest.raises(touchdown.TouchdownError, match="'cvar:alpha=0.8' is listed twice"):
+        touchdown.compare(["cvar:alpha=0.8", "cvar:alpha=0.80"], grids=2)
+    with pytest.raises(touchdown.TouchdownError, match="a grid is listed twice"):
+        touchdown.compare(["mean"], grids=[0, 1, 0])
 
 
 @pytest.mark.slow

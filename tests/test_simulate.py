@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS, NONE, UP, move
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
@@ -108,5 +109,5 @@ def test_illegal_action_is_refused():
 
 def test_shape_mismatch_is_refused():
     terrain = make_terrain(PARAMS, 0)
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(TouchdownError, match=r"terrain shape \(\d+, \d+\) does not match params"):
         run_episode("mean", terrain, PARAMS.with_(rows=12))

@@ -48,15 +48,34 @@ from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS, is_lateral, move
 from touchdown.params import Params
 from touchdown.planners import Policy, oracle_exact_target
-from touchdown.policies import PolicySpec, build_policy
+from touchdown.policies import PolicySpec, applies_under, build_policy
 from touchdown.registration import ENV_ID, register_env
 from touchdown.sensing import Belief, sense, touchdown
 from touchdown.simulate import landing_value
-from touchdown.terrain import Terrain, make_terrain
+from touchdown.terrain import (
+    PRIOR_GENERATORS,
+    REFINEMENT_GENERATORS,
+    Terrain,
+    make_terrain,
+    terrain_generators,
+)
 
 Observation = dict[str, Any]
 #: ``seed`` / ``grid`` in an info when the terrain was given to reset() and does not say.
 UNKNOWN = -1
+
+
+def _check_generators(prior: str, refinement: str, generator: str | None) -> None:
+    """Refuse an unknown terrain generator when the environment is made, not at reset."""
+    for kind, name, known in (
+        ("prior", prior, PRIOR_GENERATORS),
+        ("refinement", refinement, REFINEMENT_GENERATORS),
+        ("generator", generator, terrain_generators() if generator is not None else {}),
+    ):
+        if name is not None and name not in known:
+            raise TouchdownError(
+                f"unknown terrain {kind} {name!r} (known: {', '.join(sorted(known))})"
+            )
 
 
 class SiteSelectionEnv(gym.Env[Observation, np.int64]):
@@ -102,6 +121,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         except TypeError as exc:
             raise TouchdownError(f"bad environment parameter: {exc}") from None
         self._explicit = frozenset(params)
+        _check_generators(prior, refinement, generator)
         self.render_mode = render_mode
         self.prior = prior
         self.refinement = refinement
@@ -155,7 +175,10 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
             self._base_seed = int(np.random.SeedSequence().entropy % (2**63))  # type: ignore[operator]
             self._grid = 0
         if "grid" in options:
-            self._grid = int(options["grid"])
+            grid = options["grid"]
+            if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 0:
+                raise TouchdownError(f"options['grid'] must be an integer >= 0, got {grid!r}")
+            self._grid = int(grid)
         terrain = options.get("terrain")
         if terrain is None:
             terrain = make_terrain(
@@ -301,6 +324,12 @@ class PolicyAgent:
     def __init__(self, policy: PolicySpec | str, env: gym.Env[Any, Any]):
         self.spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
         self.env = env
+        base = env.unwrapped
+        if isinstance(base, SiteSelectionEnv) and not applies_under(self.spec, base.params.sensor):
+            raise TouchdownError(
+                f"policy {self.spec.key!r} does not run under the environment's sensor "
+                f"{base.params.sensor!r}"
+            )
         self._episode: int | None = None
         self._policy: Policy | None = None
 

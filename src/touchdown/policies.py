@@ -8,17 +8,16 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 
 from __future__ import annotations
 
-import difflib
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from touchdown.decode import DecodePlanner
-from touchdown.errors import TouchdownError
+from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy
-from touchdown.scores import SCORES
+from touchdown.scores import BUILTIN_SCORES, SCORES
 from touchdown.terrain import Terrain
 
 
@@ -94,7 +93,9 @@ class PolicySpec:
             key, sep, value = part.partition("=")
             key = key.replace("-", "_")
             if not sep or key not in types or key in ("name", "explore"):
-                raise TouchdownError(f"bad policy option {part!r} in {text!r}")
+                keys = [k.replace("_", "-") for k in types if k not in ("name", "explore")]
+                hint = did_you_mean(key.replace("_", "-"), [*keys, "explore"])
+                raise TouchdownError(f"bad policy option {part!r} in {text!r}{hint}")
             try:
                 if key == "score":
                     kwargs[key] = value
@@ -178,6 +179,15 @@ def _alpha_applies(spec: PolicySpec) -> bool:
     return _is_custom(spec) or (score is not None and score not in _ALPHA_FREE_SCORES)
 
 
+#: Built-in scores that read β (the entropic certainty-equivalents of §4).
+_BETA_SCORES = frozenset({"entropic-cell", "entropic-max", "entropic-mean", "entropic-min"})
+
+
+def _beta_applies(spec: PolicySpec) -> bool:
+    # a score of the user's own may read β: touchdown cannot tell
+    return spec.name in _BETA_SCORES or SCORES.get(spec.name) not in (None, *BUILTIN_SCORES)
+
+
 def _mcts(spec: PolicySpec) -> bool:
     return _is_custom(spec) or spec.name.startswith("mcts-")
 
@@ -195,14 +205,8 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
     "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
-    "beta": (lambda s: s.name in SCORES, "one-step planners on a score (model §4)"),
+    "beta": (_beta_applies, "one-step planners on an entropic score, or on a score of your own"),
 }
-
-
-def did_you_mean(word: str, choices: Iterable[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest of ``choices`` (difflib), or ``""``."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def unknown_policy_message(name: str) -> str:
@@ -366,6 +370,17 @@ def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
         else:
             specs.append(PolicySpec.parse(item))
     return specs
+
+
+def distinct_policies(specs: Sequence[PolicySpec]) -> None:
+    """Refuse a policy listed twice (by its canonical key: ``cvar:alpha=0.8`` and
+    ``cvar:alpha=0.80`` are one policy): its rows would be pooled as one policy's.
+    """
+    seen: set[str] = set()
+    for spec in specs:
+        if spec.key in seen:
+            raise TouchdownError(f"policy {spec.key!r} is listed twice")
+        seen.add(spec.key)
 
 
 #: The builders registered by this module, before any user registration: a name whose

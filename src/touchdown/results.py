@@ -1,7 +1,7 @@
 """The results API: episode rows as a DataFrame, summaries and paired comparisons (model §7, §8).
 
 ``load_results(OUT)`` reads the rows an experiment stored under ``OUT/episodes``; ``compare``
-runs an in-memory study; ``summarize`` turns rows into the §7 table; ``paired`` compares
+runs an in-memory study; ``summarize`` turns rows into the §7 table; ``paired_table`` compares
 every policy with a named baseline on the same grids. Nothing here re-runs a stored episode.
 
 Episode rows — one row per (study, regime, grid, policy); every column of a run:
@@ -54,7 +54,7 @@ from touchdown.metrics import Summary
 from touchdown.metrics import summarize as summarize_values
 from touchdown.paired import N_BOOT, paired_compare
 from touchdown.params import Params
-from touchdown.policies import PolicySpec
+from touchdown.policies import PolicySpec, distinct_policies
 from touchdown.sweep import episode_rows, summary_table
 
 #: Columns a row gets when the code that wrote it predates them, with their value.
@@ -271,9 +271,12 @@ def compare(
     specs = [p if isinstance(p, PolicySpec) else PolicySpec.parse(p) for p in policies]
     if not specs:
         raise TouchdownError("no policies given")
+    distinct_policies(specs)
     grid_ids = range(grids) if isinstance(grids, int) else list(grids)
     if not len(grid_ids):
         raise TouchdownError("no grids given")
+    if len(set(grid_ids)) != len(grid_ids):
+        raise TouchdownError("a grid is listed twice")
     frame = pd.DataFrame(episode_rows(params, specs, seed, grid_ids))
     frame.insert(0, "study", "compare")
     frame.insert(1, "role", "eval")

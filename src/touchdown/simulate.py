@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS, is_lateral, move, unravel
 from touchdown.params import Params
 from touchdown.planners import Policy
@@ -103,7 +104,7 @@ def run_episode(
         name = getattr(policy, "name", type(policy).__name__)
         agent = policy
     if terrain.shape != params.shape:
-        raise ValueError(f"terrain shape {terrain.shape} does not match params {params.shape}")
+        raise TouchdownError(f"terrain shape {terrain.shape} does not match params {params.shape}")
     # From the initial belief, a look above z_upd provably changes nothing for a sensor that
     # says so (designed: w = 0 writes μ = prior, σ = σ_noise; gaussian: no information).
     fresh = belief is None

@@ -12,8 +12,20 @@ from touchdown.errors import TouchdownError
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="touchdown")
-def cli() -> None:
+@click.option(
+    "--import",
+    "imports",
+    multiple=True,
+    metavar="MODULE",
+    help="Import this module first: your own registered scores, policies or terrain "
+    "generators (repeatable; looked up from the current folder too).",
+)
+def cli(imports: tuple[str, ...]) -> None:
     """Risk-averse landing-site selection under altitude-limited information."""
+    if imports:
+        from touchdown.plugins import load_plugins
+
+        load_plugins(imports)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -22,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
         cli.main(args=argv, prog_name="touchdown", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
+    except click.exceptions.NoArgsIsHelpError as exc:
+        click.echo(exc.format_message(), err=True)  # bare ``touchdown``: the whole help
+        return 2
     except click.UsageError as exc:
         click.echo(f"touchdown: error: {exc.format_message()}".replace("\n", " "), err=True)
         return 2

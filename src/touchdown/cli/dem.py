@@ -37,8 +37,10 @@ class DemArgs:
 
     @property
     def active(self) -> bool:
-        """Whether the terrain comes from a DEM or a whole-terrain generator."""
-        return self.dem is not None or self.generator is not None or self.png is not None
+        """Whether any DEM option was given: the terrain then comes from a DEM or a
+        whole-terrain generator, and an option that needs a DEM is refused without one.
+        """
+        return any(getattr(self, key) is not None for key in _KEYS)
 
 
 def dem_options(fn: F) -> F:

@@ -17,6 +17,7 @@ from touchdown.experiments.config import PRESETS, load_experiment
 from touchdown.experiments.runner import (
     EXECUTORS,
     PILOT_GRIDS,
+    Task,
     check_out,
     estimate_seconds,
     pending_tasks,
@@ -25,6 +26,12 @@ from touchdown.experiments.runner import (
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _count(n: int, word: str, words: str | None = None) -> str:
+    """``n`` and the word, singular for one."""
+    return f"{n} {word if n == 1 else (words or word + 's')}"
+
 
 _executor = click.option(
     "--executor",
@@ -101,11 +108,13 @@ def _run(
     tasks = pending_tasks(experiment, out) if resume else plan_tasks(experiment)
     episodes = sum(t.episodes for t in tasks)
     click.echo(
-        f"{experiment.name}: {len(experiment.studies)} studies, {len(tasks)} tasks to run, "
-        f"{episodes} episodes, {n_workers} workers ({executor})",
+        f"{experiment.name}: {_count(len(experiment.studies), 'study', 'studies')}, "
+        f"{_count(len(tasks), 'task')} to run, {_count(episodes, 'episode')}, "
+        f"{_count(n_workers, 'worker')} ({executor})",
         err=True,
     )
-    if tasks:
+
+    def estimate(tasks: list[Task]) -> None:
         t0 = time.perf_counter()
         seconds = estimate_seconds(tasks, n_workers)
         click.echo(
@@ -113,9 +122,11 @@ def _run(
             f"per policy and regime, {time.perf_counter() - t0:.1f} s)",
             err=True,
         )
+
     run_experiment(
-        experiment, out, executor=executor, workers=n_workers, resume=resume, address=address
-    )
+        experiment, out, executor=executor, workers=n_workers, resume=resume, address=address,
+        before=estimate,
+    )  # fmt: skip
 
 
 @cli.command()

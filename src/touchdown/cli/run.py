@@ -26,6 +26,7 @@ from touchdown.policies import (
     LABELS,
     POLICY_ALIASES,
     PolicySpec,
+    distinct_policies,
     expand_policies,
     policy_names,
 )
@@ -127,6 +128,7 @@ def parse_policies(text: str) -> list[PolicySpec]:
     specs = expand_policies(text.split(","))
     if not specs:
         raise TouchdownError("no policies given")
+    distinct_policies(specs)
     return specs
 
 

@@ -21,7 +21,7 @@ from touchdown.dem.build import HazardSettings, terrain_from_dem
 from touchdown.dem.craters import add_craters
 from touchdown.dem.rocks import add_rocks
 from touchdown.dem.surface import fractal_surface
-from touchdown.errors import TouchdownError
+from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
 from touchdown.terrain import Terrain, register_generator
 
@@ -121,7 +121,8 @@ class LunarParams:
         for key in options:
             if key not in known:
                 raise TouchdownError(
-                    f"{where}: unknown parameter {key!r} (known: {', '.join(sorted(known))})"
+                    f"{where}: unknown parameter {key!r}{did_you_mean(key, known)} "
+                    f"(known: {', '.join(sorted(known))})"
                 )
         return cls(**options)
 

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from touchdown import kernels
 from touchdown.calibration import BANDS, Z90
 from touchdown.engine import batch
+from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_offsets
 from touchdown.params import Params
 from touchdown.policies import BUILTIN_BUILDERS, POLICY_BUILDERS, PolicySpec, spec_params
@@ -202,7 +203,7 @@ def run_batch(
     block = terrains if isinstance(terrains, Block) else Block.of(terrains)
     for t in block.terrains:
         if t.shape != p.shape:
-            raise ValueError(f"terrain shape {t.shape} does not match params {p.shape}")
+            raise TouchdownError(f"terrain shape {t.shape} does not match params {p.shape}")
     args = _kernel_args(plan, block, calibration)
     t0 = time.perf_counter()
     land, value, lateral = batch.run_block(*args)

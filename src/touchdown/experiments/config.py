@@ -33,7 +33,13 @@ from typing import Any
 
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
-from touchdown.policies import PolicySpec, applies_under, did_you_mean, expand_policies
+from touchdown.policies import (
+    PolicySpec,
+    applies_under,
+    did_you_mean,
+    distinct_policies,
+    expand_policies,
+)
 
 PRESETS = ("quick", "paper", "paper-large")
 _STUDY_KEYS = {
@@ -317,8 +323,10 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
             policies = tuple(expand_policies(str(p) for p in raw["policies"]))
         except TouchdownError as exc:
             raise TouchdownError(f"{where}: {exc}") from None
-        if len({p.key for p in policies}) != len(policies):
-            raise TouchdownError(f"{where}: a policy is listed twice")
+        try:
+            distinct_policies(policies)
+        except TouchdownError as exc:
+            raise TouchdownError(f"{where}: {exc}") from None
         role = raw.get("role", "eval")
         if role not in ROLES:
             raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")

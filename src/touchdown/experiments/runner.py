@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from touchdown import plugins
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import Experiment
 from touchdown.files import atomic_write
@@ -123,17 +124,24 @@ def write_shard(frame: pd.DataFrame, path: Path) -> None:
     atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
+def _run_in_worker(task: Task, modules: tuple[str, ...]) -> pd.DataFrame:
+    """:func:`run_task` in a worker process, once the user's modules are imported there."""
+    plugins.load_plugins(modules)
+    return run_task(task)
+
+
 def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
     for task in tasks:
         yield task, run_task(task)
 
 
 def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
+    modules = tuple(plugins.LOADED)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         pending: dict[Future[pd.DataFrame], Task] = {}
         queue = iter(tasks)
         for task in queue:
-            pending[pool.submit(run_task, task)] = task
+            pending[pool.submit(_run_in_worker, task, modules)] = task
             if len(pending) >= 2 * workers:
                 break
         while pending:
@@ -143,41 +151,65 @@ def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator
                 yield task, future.result()
                 nxt = next(queue, None)
                 if nxt is not None:
-                    pending[pool.submit(run_task, nxt)] = nxt
+                    pending[pool.submit(_run_in_worker, nxt, modules)] = nxt
 
 
-def _dask(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise TouchdownError(
-            "the dask executor needs the 'distributed' extra: pip install 'touchdown[distributed]'"
-        ) from None
-    cluster = None
-    if address is None:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
-        )
-        client = Client(cluster)
-    else:
+class _Dask:
+    """The Dask executor's stream of finished tasks. The scheduler is joined (or the local
+    cluster started) when it is made, so an unreachable scheduler is refused before a run
+    writes anything; :meth:`close` lets it go, also when the stream was never read.
+    """
+
+    def __init__(self, tasks: list[Task], workers: int, address: str | None) -> None:
         try:
-            client = Client(address, timeout=10)
-        except OSError as exc:
-            raise TouchdownError(f"cannot reach the Dask scheduler at {address} ({exc})") from None
-    try:
-        futures = {client.submit(run_task, task, pure=False): task for task in tasks}
-        for future in as_completed(futures):
-            yield futures[future], future.result()
-    finally:
-        client.close()
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise TouchdownError(
+                "the dask executor needs the 'distributed' extra: "
+                "pip install 'touchdown[distributed]'"
+            ) from None
+        self.tasks = tasks
+        self.client: Any = None
+        self.cluster: Any = None
+        if address is None:
+            self.cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
+            )
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(address, timeout=10)
+            except OSError as exc:
+                raise TouchdownError(
+                    f"cannot reach the Dask scheduler at {address} ({exc})"
+                ) from None
+
+    def __iter__(self) -> Iterator[tuple[Task, Any]]:
+        from dask.distributed import as_completed
+
+        try:
+            modules = tuple(plugins.LOADED)
+            futures = {
+                self.client.submit(_run_in_worker, t, modules, pure=False): t for t in self.tasks
+            }
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        client, self.client = self.client, None
+        if client is not None:
+            client.close()
+        cluster, self.cluster = self.cluster, None
         if cluster is not None:
             cluster.close()
 
 
-_EXECUTORS: dict[str, Callable[[list[Task], int, str | None], Iterator[tuple[Task, Any]]]] = {
+_EXECUTORS: dict[str, Callable[[list[Task], int, str | None], Iterable[tuple[Task, Any]]]] = {
     "serial": _serial,
     "processes": _processes,
-    "dask": _dask,
+    "dask": _Dask,
 }
 
 
@@ -260,12 +292,15 @@ def run_experiment(
     address: str | None = None,
     progress: bool = True,
     on_shard: Callable[[Task], None] | None = None,
+    before: Callable[[list[Task]], None] | None = None,
 ) -> Path:
     """Run every task not yet stored under ``OUT/episodes`` and return that folder.
 
     Without ``resume``, an ``OUT`` that already holds shards is refused (nothing is
     overwritten); with it, finished shards are skipped. A resumed experiment may add studies
-    but not change a stored one.
+    but not change a stored one. The executor is made ready (a Dask scheduler joined) before
+    anything is written; ``before(tasks)``, if given, runs then (the command line's timed
+    estimate), so that a refusal leaves ``OUT`` as it was.
     """
     if executor not in EXECUTORS:
         raise TouchdownError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
@@ -275,20 +310,25 @@ def run_experiment(
     out = Path(out)
     episodes_dir = out / "episodes"
     manifest = check_out(experiment, out, resume)
-    episodes_dir.mkdir(parents=True, exist_ok=True)
-    for stale in episodes_dir.glob(".*.tmp"):
-        stale.unlink(missing_ok=True)  # a shard half-written by a killed run (never renamed)
-    text = json.dumps(manifest, indent=2, default=str)
-    atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))
     tasks = pending_tasks(experiment, out)
-    total = sum(t.episodes for t in tasks)
-    if not tasks:
-        return episodes_dir
-    stream = _EXECUTORS[executor](tasks, workers, address)
-    for task, frame in _with_progress(stream, tasks, total, progress):
-        write_shard(frame, episodes_dir / task.shard_name)
-        if on_shard is not None:
-            on_shard(task)
+    stream = _EXECUTORS[executor](tasks, workers, address) if tasks else ()
+    try:
+        if before is not None and tasks:
+            before(tasks)
+        episodes_dir.mkdir(parents=True, exist_ok=True)
+        for stale in episodes_dir.glob(".*.tmp"):
+            stale.unlink(missing_ok=True)  # a shard half-written by a killed run (never renamed)
+        text = json.dumps(manifest, indent=2, default=str)
+        atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))
+        total = sum(t.episodes for t in tasks)
+        for task, frame in _with_progress(stream, tasks, total, progress):
+            write_shard(frame, episodes_dir / task.shard_name)
+            if on_shard is not None:
+                on_shard(task)
+    finally:
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
     return episodes_dir
 
 

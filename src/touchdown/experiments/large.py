@@ -3,9 +3,11 @@
 Every study of ``paper`` on the default terrain runs its closed-form heuristics (evaluation and
 tuning studies alike) at :data:`HEURISTIC_GRIDS` grids per regime on the batched engine, and
 its MCTS policies on the paper's grids, at most :data:`MCTS_GRIDS`. A study that mixes the two
-(``sensing``) is split into its heuristic part, which keeps the name, and ``<name>-mcts``. The
-calibration tallies force every episode through ``run_episode``, so a calibration study keeps
-them only in a ``<name>-calibration`` copy on the paper's grids. Studies on other terrains
+(``sensing``) is split into its heuristic part, which keeps the name, and ``<name>-mcts``. A
+calibration study keeps its tallies in a ``<name>-calibration`` copy on the paper's grids, so
+that the calibration table is the ``paper`` preset's heuristics' (the batched engine counts
+the tallies too, so the copy costs little; folding them into the 20,000-grid study would
+only narrow that table's intervals). Studies on other terrains
 (the lunar DEMs, about 40 ms per episode) and the ``timed`` studies (every decision timed alone
 through ``run_episode``) keep the paper's grids. Grids 0 … N − 1 of a seed
 are drawn as model §2 says, so the first grids are the ``paper`` preset's.

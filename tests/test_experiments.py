@@ -290,6 +290,7 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path: Path, capsys) -> None:
     for label in ("Mean expl", "CVaR 0.25 expl", "MCTS Blackbox", "Oracle exact"):
         assert label in printed.out
     assert "estimated time" in printed.err
+    assert "ETA" in printed.err and "ETA" not in printed.out  # the progress bar is status
     assert (out / "REPORT.md").is_file() and (out / "figures" / "primary.png").is_file()
     assert len(load_episodes(out)) == 2 * 14
     assert main([*argv, "--out", str(out)]) == 2  # refuses to overwrite

@@ -355,7 +355,10 @@ def _with_progress(
         TextColumn("ETA"),
         TimeRemainingColumn(),
     )
-    with Progress(*columns, transient=False) as bar:
+    from rich.console import Console
+
+    # status, like the command's other lines: stdout stays the results (a table to pipe)
+    with Progress(*columns, transient=False, console=Console(stderr=True)) as bar:
         job = bar.add_task("episodes", total=total)
         for task, frame in stream:
             yield task, frame

@@ -161,32 +161,35 @@ def test_fifo_makespan_does_not_split_a_task_among_workers():
 
 
 def test_estimate_comes_from_a_timed_pilot(monkeypatch):
-    """Each (policy set, regime) is piloted on a few one-grid tasks; costs scale by grids."""
+    """Each (policy set, regime) is piloted on one grid and on a few grids as one task: a
+    task's fixed cost and its cost per grid, so costs scale as fixed + grids x per grid.
+    """
     exp = _parse(study=[{**STUDY, "grids": 12, "block": 4, "k": [0, 15], "sigma_noise": [5]}])
     tasks = plan_tasks(exp)
     piloted: list[tuple[tuple[str, ...], float, int, int]] = []
+    clock = [0.0]
 
-    def counting(task):  # stands in for running the episodes: the clock below is the cost
+    def counting(task):  # stands in for running the episodes: 0.5 s a task + 1 s a grid
         keys = tuple(p.key for p in task.policies)
         piloted.append((keys, task.params.k, task.first, task.last))
+        clock[0] += 0.5 + (task.last - task.first)
 
-    ticks = iter(range(1000))
     monkeypatch.setattr(runner, "run_task", counting)
-    monkeypatch.setattr(runner.time, "perf_counter", lambda: float(next(ticks)))
+    monkeypatch.setattr(runner.time, "perf_counter", lambda: clock[0])
     seconds = estimate_seconds(tasks, workers=1, pilot_grids=3)
     both = ("mean", "oracle-exact")
-    # one warm-up grid, then grids 0, 1, 2 of each regime, every pilot with the whole set
+    # one warm-up grid, then grid 0 alone and grids 0-2 as one task, in each regime
     assert piloted == [(both, 0.0, 0, 1)] + [
-        (both, k, g, g + 1) for k in (0.0, 15.0) for g in range(3)
+        (both, k, 0, last) for k in (0.0, 15.0) for last in (1, 3)
     ]
-    # each pilot grid "takes" 1 s: 2 regimes x 12 grids x 1 s, on one worker
-    assert seconds == pytest.approx(2 * 12)
-    # on 4 workers (of 4 cores): 6 tasks of 4 s each, first-in first-out, done after 8 s
+    # 6 tasks of 4 grids, each 0.5 + 4 x 1 s, on one worker
+    assert seconds == pytest.approx(6 * 4.5)
+    # on 4 workers (of 4 cores): first-in first-out, 4 then 2 tasks: two rounds of 4.5 s
     monkeypatch.setattr(runner.os, "cpu_count", lambda: 4)
-    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(8.0)
-    # 4 workers on 2 cores run like 2 workers: 3 rounds of 4 s
+    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(9.0)
+    # 4 workers on 2 cores run like 2 workers: 3 rounds of 4.5 s
     monkeypatch.setattr(runner.os, "cpu_count", lambda: 2)
-    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(12.0)
+    assert estimate_seconds(tasks, workers=4, pilot_grids=3) == pytest.approx(13.5)
 
 
 @pytest.mark.parametrize(

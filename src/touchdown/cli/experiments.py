@@ -118,8 +118,8 @@ def _run(
         t0 = time.perf_counter()
         seconds = estimate_seconds(tasks, n_workers)
         click.echo(
-            f"estimated time: {format_duration(seconds)} (timed pilot of {PILOT_GRIDS} grids "
-            f"per policy and regime, {time.perf_counter() - t0:.1f} s)",
+            f"estimated time: {format_duration(seconds)} (timed pilot on 1 and {PILOT_GRIDS} "
+            f"grids per policy set and regime, {time.perf_counter() - t0:.1f} s)",
             err=True,
         )
 

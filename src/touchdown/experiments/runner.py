@@ -18,7 +18,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from touchdown import plugins
@@ -220,32 +219,39 @@ PILOT_GRIDS = 3
 def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> float:
     """Estimated wall time of ``tasks`` on ``workers`` workers, from a short timed pilot.
 
-    For every distinct (policy set, regime) of the tasks the pilot runs the task's policies on
-    its first ``pilot_grids`` grids, one timed one-grid task per grid, exactly as a task runs
-    them (terrain drawn, rows built, frame made), after one untimed warm-up grid per policy set
-    that loads compiled code. The median of those times is the per-grid cost, so one grid
-    slowed by a busy machine does not dominate. Each task's cost is its grids times that
-    per-grid cost; the tasks are then scheduled first-in first-out on the workers as the
+    For every distinct (policy set, regime) of the tasks the pilot runs the task's policies as
+    a task does (terrain drawn, rows built, frame made) twice: on its first grid, then on its
+    first ``pilot_grids`` grids as one task, after one untimed warm-up grid per policy set
+    that loads compiled code. The two times give a task's fixed cost and its cost per grid
+    (the batched engine's per-grid cost is small beside a task's fixed cost, so timing grids
+    one by one would overestimate a block of 1000 many times over). Each task's cost is then
+    fixed + grids × per grid; the tasks are scheduled first-in first-out on the workers as the
     executors hand them out, so one long task is not divided among idle workers, and more
     workers than the machine has cores run no faster than that many.
     """
-    per_grid: dict[tuple[tuple[PolicySpec, ...], Params], float] = {}
+    model: dict[tuple[tuple[PolicySpec, ...], Params], tuple[float, float]] = {}
     warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
         key = (task.policies, task.params)
-        if key not in per_grid:
+        if key not in model:
             if task.policies not in warm:
                 run_task(replace(task, first=0, last=1))
                 warm.add(task.policies)
-            times = []
-            for grid in range(max(1, min(pilot_grids, task.last - task.first))):
-                t0 = time.perf_counter()
-                run_task(replace(task, first=grid, last=grid + 1))
-                times.append(time.perf_counter() - t0)
-            per_grid[key] = float(np.median(times))
-        costs.append(per_grid[key] * (task.last - task.first))
+            n = max(1, min(pilot_grids, task.last - task.first))
+            one = _timed(replace(task, first=task.first, last=task.first + 1))
+            many = _timed(replace(task, first=task.first, last=task.first + n)) if n > 1 else one
+            per_grid = (many - one) / (n - 1) if n > 1 and many > one else many / n
+            model[key] = (max(one - per_grid, 0.0), per_grid)
+        fixed, per_grid = model[key]
+        costs.append(fixed + per_grid * (task.last - task.first))
     return fifo_makespan(costs, min(workers, os.cpu_count() or workers))
+
+
+def _timed(task: Task) -> float:
+    t0 = time.perf_counter()
+    run_task(task)
+    return time.perf_counter() - t0
 
 
 def fifo_makespan(costs: list[float], workers: int) -> float:

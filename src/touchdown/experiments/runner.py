@@ -23,6 +23,7 @@ import pandas as pd
 from touchdown import plugins
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import Experiment
+from touchdown.experiments.reuse import plan_reuse, reused_rows
 from touchdown.files import atomic_write
 from touchdown.params import Params
 from touchdown.policies import PolicySpec, applies_under
@@ -48,6 +49,11 @@ class Task:
     terrain: str = "smooth"
     terrain_params: tuple[tuple[str, Any], ...] = ()
     timed: bool = False
+    #: Policies whose rows earlier tasks compute on these grids: (key, their shards), see
+    #: :mod:`touchdown.experiments.reuse`.
+    reuse: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    #: The episodes folder to read those rows from (set when the task is run).
+    reuse_from: str | None = None
 
     @property
     def shard_name(self) -> str:
@@ -94,28 +100,43 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
                             study.timed,
                         )  # fmt: skip
                     )
-    return tasks
+    return plan_reuse(tasks)
 
 
 def run_task(task: Task) -> pd.DataFrame:
-    """Run one task: its rows as a DataFrame with the study columns in front."""
-    rows = episode_rows(
-        task.params,
-        task.policies,
-        task.seed,
-        range(task.first, task.last),
-        calibration=task.calibration,
-        batched=False if task.timed else None,
-        terrain=task.terrain,
-        terrain_options=dict(task.terrain_params),
-    )
-    columns = list(EPISODE_COLUMNS) + (list(CALIBRATION_COLUMNS) if task.calibration else [])
-    frame = pd.DataFrame(rows, columns=columns)
-    frame.insert(0, "study", task.study)
-    frame.insert(1, "role", task.role)
-    frame.insert(2, "seed", task.seed)
-    frame["policy_order"] = frame["policy"].map({p.key: n for n, p in enumerate(task.policies)})
-    return frame
+    """Run one task: its rows as a DataFrame with the study columns in front, grid by grid
+    and policies in the study's order. Rows an earlier task already stored
+    (:attr:`Task.reuse`, read from :attr:`Task.reuse_from`) are taken, not recomputed.
+    """
+    reused = reused_rows(task, Path(task.reuse_from)) if task.reuse_from and task.reuse else {}
+    own = tuple(p for p in task.policies if p.key not in reused)
+    order = {p.key: n for n, p in enumerate(task.policies)}
+    frames = []
+    if own:
+        rows = episode_rows(
+            task.params,
+            own,
+            task.seed,
+            range(task.first, task.last),
+            calibration=task.calibration,
+            batched=False if task.timed else None,
+            terrain=task.terrain,
+            terrain_options=dict(task.terrain_params),
+        )
+        columns = list(EPISODE_COLUMNS) + (list(CALIBRATION_COLUMNS) if task.calibration else [])
+        frame = pd.DataFrame(rows, columns=columns)
+        frame.insert(0, "study", task.study)
+        frame.insert(1, "role", task.role)
+        frame.insert(2, "seed", task.seed)
+        frame["policy_order"] = frame["policy"].map(order)
+        frames.append(frame)
+    if not reused:
+        return frames[0]
+    for rows in reused.values():
+        frames.append(rows.assign(study=task.study, role=task.role, seed=task.seed))
+    frame = pd.concat(frames, ignore_index=True)
+    frame["policy_order"] = frame["policy"].map(order)
+    return frame.sort_values(["grid", "policy_order"], kind="stable", ignore_index=True)
 
 
 def write_shard(frame: pd.DataFrame, path: Path) -> None:
@@ -233,6 +254,7 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
     warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
+        task = replace(task, reuse_from=None)  # timed as computed: a source may not be done
         key = (task.policies, task.params)
         if key not in model:
             if task.policies not in warm:
@@ -316,7 +338,8 @@ def run_experiment(
     out = Path(out)
     episodes_dir = out / "episodes"
     manifest = check_out(experiment, out, resume)
-    tasks = pending_tasks(experiment, out)
+    where = str(episodes_dir)
+    tasks = [replace(t, reuse_from=where) if t.reuse else t for t in pending_tasks(experiment, out)]
     stream = _EXECUTORS[executor](tasks, workers, address) if tasks else ()
     try:
         if before is not None and tasks:

@@ -353,8 +353,8 @@ def test_policies_lists_aliases_and_unknown_policy_names_them(capsys, terrain_fi
 
 def test_bare_touchdown_prints_the_whole_help(capsys):
     code, out, err = run(capsys)
-    assert code == 2 and out == ""
-    lines = err.splitlines()
+    assert code == 0 and err == ""  # asking for the help, as --help does: not bad input
+    lines = out.splitlines()
     assert lines[0].startswith("Usage: touchdown") and "Commands:" in lines
     assert any(line.split()[:1] == ["reproduce"] for line in lines)
 

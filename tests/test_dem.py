@@ -273,14 +273,19 @@ def test_lunar_terrain_is_seeded_physical_and_round_trips(tmp_path):
 def test_a_sweep_draws_a_lunar_grid_once_for_every_regime_and_keeps_its_maps(monkeypatch):
     from touchdown import sweep
 
-    monkeypatch.setattr(sweep, "KEPT_TERRAINS", sweep._KeptTerrains(2**30))
+    kept = sweep._KeptTerrains(2**30)
+    monkeypatch.setattr(sweep, "KEPT_TERRAINS", kept)
     drawn = []
     real = sweep.make_terrain
     monkeypatch.setattr(sweep, "make_terrain", lambda *a, **kw: drawn.append(a) or real(*a, **kw))
     first = sweep.drawn_terrain(SMALL, 4, 1, "lunar", {})
     # Other regimes and sensor: the lunar generator reads only rows and cols.
     again = sweep.drawn_terrain(SMALL.with_(k=15.0, sensor="gaussian"), 4, 1, "lunar", {})
-    assert again is first and len(drawn) == 1
+    assert len(drawn) == 1 and np.array_equal(again.refinement, first.refinement)
+    # what a sweep's terrain caches as it is used (the gaussian noise) does not grow the kept one
+    again.observation_noise(SMALL.z0)
+    (stored,) = kept.terrains.values()
+    assert stored.__dict__.get("_noise", {}) == {} and kept.nbytes == sweep._terrain_bytes(stored)
     fresh = make_terrain(SMALL, 4, 1, generator="lunar")
     for name in ("prior", "refinement", "slope_deg", "roughness_m"):
         assert np.array_equal(getattr(first, name), getattr(fresh, name)), name
@@ -293,7 +298,7 @@ def test_a_sweep_draws_a_lunar_grid_once_for_every_regime_and_keeps_its_maps(mon
         (SMALL, 4, 1, {"rock_abundance": 0.0}),
     ):
         other = sweep.drawn_terrain(params, seed, grid, "lunar", options)
-        assert other is not first and not np.array_equal(other.prior, first.prior)
+        assert not np.array_equal(other.prior, first.prior)
     assert len(drawn) == 5
 
 

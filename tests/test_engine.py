@@ -103,12 +103,16 @@ def test_oracle_values_are_oracle_exact():
     assert list(oracle_values(terrains, params)) == expected
 
 
+@pytest.mark.parametrize("calibration", [False, True])
 @pytest.mark.parametrize("sensor", ["designed", "gaussian"])
-def test_batched_sweep_rows_equal_the_run_episode_rows(sensor):
+def test_batched_sweep_rows_equal_the_run_episode_rows(sensor, calibration):
     params = Params(rows=10, cols=10, z0=8, z_upd=6, sensor=sensor)
-    specs = [PolicySpec.parse(p) for p in ("mean:explore", "mcts-mean:iterations=20", "cvar")]
-    fast = episode_rows(params, specs, 5, range(3, 7))
-    slow = episode_rows(params, specs, 5, range(3, 7), batched=False)
+    names = ("mean:explore", "mcts-mean:iterations=20", "cvar", "oracle-exact")
+    specs = [PolicySpec.parse(p) for p in names]
+    fast = episode_rows(params, specs, 5, range(3, 7), calibration=calibration)
+    slow = episode_rows(params, specs, 5, range(3, 7), calibration=calibration, batched=False)
+    # the calibration tallies count something, and are the same counts either way
+    assert not calibration or sum(r[f"cover_n_{b}"] for r in fast for b in range(4)) > 0
     timing = ("step_ms_mean", "step_ms_median", "step_ms")  # wall times
     assert [r["policy"] for r in fast] == [r["policy"] for r in slow]
     for a, b in zip(fast, slow, strict=True):

@@ -180,7 +180,7 @@ def _alpha_applies(spec: PolicySpec) -> bool:
 
 
 #: Built-in scores that read β (the entropic certainty-equivalents of §4).
-_BETA_SCORES = frozenset({"entropic-cell", "entropic-max", "entropic-mean", "entropic-min"})
+_BETA_SCORES = _ALPHA_FREE_SCORES - {"mean"}
 
 
 def _beta_applies(spec: PolicySpec) -> bool:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 from collections import OrderedDict
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from typing import Any
@@ -109,19 +110,25 @@ class _KeptTerrains:
         self.limit = limit
         self.terrains: OrderedDict[Hashable, Terrain] = OrderedDict()
         self.nbytes = 0
+        self._lock = threading.Lock()  # a Dask worker may run tasks in threads
 
     def get(self, key: Hashable) -> Terrain | None:
-        land = self.terrains.get(key)
-        if land is not None:
-            self.terrains.move_to_end(key)
-        return land
+        with self._lock:
+            land = self.terrains.get(key)
+            if land is not None:
+                self.terrains.move_to_end(key)
+            return land
 
     def put(self, key: Hashable, land: Terrain) -> None:
-        self.terrains[key] = land
-        self.nbytes += _terrain_bytes(land)
-        while len(self.terrains) > 1 and self.nbytes > self.limit:
-            _, old = self.terrains.popitem(last=False)
-            self.nbytes -= _terrain_bytes(old)
+        with self._lock:
+            old = self.terrains.pop(key, None)
+            if old is not None:
+                self.nbytes -= _terrain_bytes(old)
+            self.terrains[key] = land
+            self.nbytes += _terrain_bytes(land)
+            while len(self.terrains) > 1 and self.nbytes > self.limit:
+                _, dropped = self.terrains.popitem(last=False)
+                self.nbytes -= _terrain_bytes(dropped)
 
 
 def _terrain_bytes(land: Terrain) -> int:
@@ -147,11 +154,13 @@ def drawn_terrain(
     map an episode reads it is :func:`touchdown.terrain.make_terrain`'s terrain. Other
     generators draw every time.
     """
-    reads = GENERATOR_READS.get(generator) if generator in terrain_generators() else None
+    generators = terrain_generators()
+    reads = GENERATOR_READS.get(generator) if generator in generators else None
     if reads is None:
         return make_terrain(params, seed, grid, generator=generator, **options)
     key = (
         generator,
+        generators[generator],  # a name registered again draws anew
         seed,
         grid,
         tuple(getattr(params, name) for name in reads),
@@ -162,7 +171,9 @@ def drawn_terrain(
         drawn = make_terrain(params, seed, grid, generator=generator, **options)
         land = dataclasses.replace(drawn, dem=None, dem_pixel_m=None)
         KEPT_TERRAINS.put(key, land)
-    return land
+    # a copy: what a terrain caches as it is used (its observation noise, z0 maps) stays
+    # with the copy, so a kept terrain never grows past what was counted
+    return dataclasses.replace(land)
 
 
 def _plans(specs: Sequence[PolicySpec], params: Params, batched: bool) -> list[Any]:

@@ -28,15 +28,23 @@ def cli(imports: tuple[str, ...]) -> None:
         load_plugins(imports)
 
 
+#: click ≥ 8.2 raises this for a bare group command (older click prints the help itself).
+_NO_ARGS: tuple[type[click.UsageError], ...] = tuple(
+    getattr(click.exceptions, name)
+    for name in ("NoArgsIsHelpError",)
+    if hasattr(click.exceptions, name)
+)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point: bad input of any kind is one stderr line and a non-zero exit."""
     try:
         cli.main(args=argv, prog_name="touchdown", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code)
-    except click.exceptions.NoArgsIsHelpError as exc:
-        click.echo(exc.format_message(), err=True)  # bare ``touchdown``: the whole help
-        return 2
+    except _NO_ARGS as exc:  # bare ``touchdown`` asks for the help, as --help does
+        click.echo(exc.format_message())
+        return 0
     except click.UsageError as exc:
         click.echo(f"touchdown: error: {exc.format_message()}".replace("\n", " "), err=True)
         return 2

@@ -61,17 +61,15 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="Output .npz file.")
 @click.option(
     "--prior",
-    type=click.Choice(sorted(PRIOR_GENERATORS)),
     default="smooth",
     show_default=True,
-    help="Prior generator.",
+    help=f"Prior generator ({', '.join(sorted(PRIOR_GENERATORS))}, or one of yours: --import).",
 )
 @click.option(
     "--refinement",
-    type=click.Choice(sorted(REFINEMENT_GENERATORS)),
     default="gaussian",
     show_default=True,
-    help="Refinement generator.",
+    help=f"Refinement generator ({', '.join(sorted(REFINEMENT_GENERATORS))}, or yours).",
 )
 @dem_options
 @problem_options

@@ -31,15 +31,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from touchdown.errors import TouchdownError
+from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
-from touchdown.policies import (
-    PolicySpec,
-    applies_under,
-    did_you_mean,
-    distinct_policies,
-    expand_policies,
-)
+from touchdown.policies import PolicySpec, applies_under, distinct_policies, expand_policies
 
 PRESETS = ("quick", "paper", "paper-large")
 _STUDY_KEYS = {

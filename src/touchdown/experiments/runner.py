@@ -195,7 +195,11 @@ class _Dask:
             self.cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
             )
-            self.client = Client(self.cluster)
+            try:
+                self.client = Client(self.cluster)
+            except BaseException:
+                self.close()
+                raise
         else:
             try:
                 self.client = Client(address, timeout=10)
@@ -350,7 +354,7 @@ def run_experiment(
         text = json.dumps(manifest, indent=2, default=str)
         atomic_write(out / "experiment.json", lambda tmp: tmp.write_text(text))
         total = sum(t.episodes for t in tasks)
-        for task, frame in _with_progress(stream, tasks, total, progress):
+        for task, frame in _with_progress(stream, tasks, total, progress and bool(tasks)):
             write_shard(frame, episodes_dir / task.shard_name)
             if on_shard is not None:
                 on_shard(task)

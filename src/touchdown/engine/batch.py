@@ -77,6 +77,14 @@ def oracle_values(
     return out
 
 
+@njit(cache=True, inline="always")
+def _on_grid(i: int, j: int, rows: int, cols: int) -> int:
+    """Flat index of cell (i, j), or −1 off the grid (a footprint cell past an edge)."""
+    if i < 0 or i >= rows or j < 0 or j >= cols:
+        return -1
+    return i * cols + j
+
+
 @njit(cache=True)
 def _sense(
     sensor: int,
@@ -107,11 +115,9 @@ def _sense(
         w = weight[z]
         s_new = sigma_new[z]
         for k in range(off_ptr[z], off_ptr[z + 1]):
-            i = ci + off_di[k]
-            j = cj + off_dj[k]
-            if i < 0 or i >= rows or j < 0 or j >= cols:
+            c = _on_grid(ci + off_di[k], cj + off_dj[k], rows, cols)
+            if c < 0:
                 continue
-            c = i * cols + j
             sigma[c] = min(sigma[c], s_new)
             mu[c] = prior[c] + w * refinement[c]
         return
@@ -120,11 +126,9 @@ def _sense(
         return  # no information at this altitude
     sc = scale[z]
     for k in range(off_ptr[z], off_ptr[z + 1]):
-        i = ci + off_di[k]
-        j = cj + off_dj[k]
-        if i < 0 or i >= rows or j < 0 or j >= cols:
+        c = _on_grid(ci + off_di[k], cj + off_dj[k], rows, cols)
+        if c < 0:
             continue
-        c = i * cols + j
         obs = truth[c] + sc * noise[z - 1, c]
         var = sigma[c] * sigma[c]
         gain = var / (var + s2)
@@ -160,11 +164,9 @@ def _tally(
     ci = cell // cols
     cj = cell % cols
     for k in range(off_ptr[z], off_ptr[z + 1]):
-        i = ci + off_di[k]
-        j = cj + off_dj[k]
-        if i < 0 or i >= rows or j < 0 or j >= cols:
+        c = _on_grid(ci + off_di[k], cj + off_dj[k], rows, cols)
+        if c < 0:
             continue
-        c = i * cols + j
         s = sigma[c]
         if 0.0 < s < sigma_noise:
             tally[band] += 1

@@ -89,3 +89,12 @@ def test_only_the_same_worlds_are_shared() -> None:
         assert not any(t.reuse for t in tasks), study
     tasks = plan_tasks(experiment(FIRST, more_grids))
     assert [t.first for t in tasks if t.study == "second" and t.reuse] == [0, 2, 4]
+
+
+def test_the_estimate_counts_only_the_policies_a_task_computes(monkeypatch) -> None:
+    piloted: list[tuple[str, tuple[str, ...]]] = []
+    monkeypatch.setattr(
+        runner, "run_task", lambda t: piloted.append((t.study, tuple(p.key for p in t.policies)))
+    )
+    runner.estimate_seconds(plan_tasks(experiment(FIRST, SECOND)), workers=1)
+    assert {keys for study, keys in piloted if study == "second"} == {("entropic-max",)}

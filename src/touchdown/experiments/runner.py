@@ -252,13 +252,20 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
     one by one would overestimate a block of 1000 many times over). Each task's cost is then
     fixed + grids × per grid; the tasks are scheduled first-in first-out on the workers as the
     executors hand them out, so one long task is not divided among idle workers, and more
-    workers than the machine has cores run no faster than that many.
+    workers than the machine has cores run no faster than that many. A policy a task takes
+    from an earlier task (:attr:`Task.reuse`) costs nothing: its source comes first in the
+    order, so it is usually stored by then.
     """
     model: dict[tuple[tuple[PolicySpec, ...], Params], tuple[float, float]] = {}
     warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
-        task = replace(task, reuse_from=None)  # timed as computed: a source may not be done
+        taken = {key for key, _ in task.reuse}
+        own = tuple(p for p in task.policies if p.key not in taken)
+        if not own:
+            costs.append(0.0)
+            continue
+        task = replace(task, policies=own, reuse=(), reuse_from=None)
         key = (task.policies, task.params)
         if key not in model:
             if task.policies not in warm:

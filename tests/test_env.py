@@ -241,7 +241,7 @@ def test_bad_use_is_refused():
     for grid in (-1, 1.5, True, "2"):
         with pytest.raises(TouchdownError, match=r"options\['grid'\] must be an integer >= 0"):
             env.reset(seed=0, options={"grid": grid})
-    with pytest.raises(TouchdownError, match="unknown terrain prior 'ridges'"):
+    with pytest.raises(TouchdownError, match="unknown prior generator 'ridges'"):
         SiteSelectionEnv(prior="ridges", **SMALL)  # refused when made, not at the first reset
     with pytest.raises(TouchdownError, match="unknown terrain generator 'moon'"):
         SiteSelectionEnv(generator="moon", **SMALL)

@@ -52,30 +52,11 @@ from touchdown.policies import PolicySpec, applies_under, build_policy
 from touchdown.registration import ENV_ID, register_env
 from touchdown.sensing import Belief, sense, touchdown
 from touchdown.simulate import landing_value
-from touchdown.terrain import (
-    PRIOR_GENERATORS,
-    REFINEMENT_GENERATORS,
-    Terrain,
-    make_terrain,
-    terrain_generators,
-)
+from touchdown.terrain import Terrain, generator_named, make_terrain
 
 Observation = dict[str, Any]
 #: ``seed`` / ``grid`` in an info when the terrain was given to reset() and does not say.
 UNKNOWN = -1
-
-
-def _check_generators(prior: str, refinement: str, generator: str | None) -> None:
-    """Refuse an unknown terrain generator when the environment is made, not at reset."""
-    for kind, name, known in (
-        ("prior", prior, PRIOR_GENERATORS),
-        ("refinement", refinement, REFINEMENT_GENERATORS),
-        ("generator", generator, terrain_generators() if generator is not None else {}),
-    ):
-        if name is not None and name not in known:
-            raise TouchdownError(
-                f"unknown terrain {kind} {name!r} (known: {', '.join(sorted(known))})"
-            )
 
 
 class SiteSelectionEnv(gym.Env[Observation, np.int64]):
@@ -121,7 +102,11 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         except TypeError as exc:
             raise TouchdownError(f"bad environment parameter: {exc}") from None
         self._explicit = frozenset(params)
-        _check_generators(prior, refinement, generator)
+        # unknown generators refused when the environment is made, not at the first reset
+        if generator is not None:
+            generator_named("terrain", generator)
+        generator_named("prior", prior)
+        generator_named("refinement", refinement)
         self.render_mode = render_mode
         self.prior = prior
         self.refinement = refinement

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,6 +70,23 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
         if name not in TERRAIN_GENERATORS:
             importlib.import_module(module)
     return TERRAIN_GENERATORS
+
+
+def generator_named(kind: str, name: str) -> Callable[..., Any]:
+    """The registered ``kind`` generator (``prior``, ``refinement`` or whole ``terrain``)
+    called ``name``; an unknown one is one :class:`TouchdownError` line with the known names.
+    """
+    registry: dict[str, Callable[..., Any]]
+    if kind == "prior":
+        registry = dict(PRIOR_GENERATORS)
+    elif kind == "refinement":
+        registry = dict(REFINEMENT_GENERATORS)
+    else:
+        registry = dict(terrain_generators())
+    if name not in registry:
+        known = ", ".join(sorted(registry))
+        raise TouchdownError(f"unknown {kind} generator {name!r} (known: {known})")
+    return registry[name]
 
 
 def register_generator(
@@ -313,30 +331,13 @@ def make_terrain(
     prior generator draws first, then the refinement generator.
     """
     if generator is not None:
-        try:
-            whole = terrain_generators()[generator]
-        except KeyError:
-            known = ", ".join(sorted(TERRAIN_GENERATORS))
-            raise TouchdownError(
-                f"unknown terrain generator {generator!r} (known: {known})"
-            ) from None
+        whole = generator_named("terrain", generator)
         drawn = whole(grid_rng(seed, grid), params, **options)
         return dataclasses.replace(drawn, seed=seed, grid=grid)
     if options:
         raise TouchdownError(f"terrain option {sorted(options)[0]!r} needs a generator")
-    try:
-        prior_fn = PRIOR_GENERATORS[prior]
-    except KeyError:
-        raise TouchdownError(
-            f"unknown prior generator {prior!r} (known: {', '.join(sorted(PRIOR_GENERATORS))})"
-        ) from None
-    try:
-        refinement_fn = REFINEMENT_GENERATORS[refinement]
-    except KeyError:
-        known = ", ".join(sorted(REFINEMENT_GENERATORS))
-        raise TouchdownError(
-            f"unknown refinement generator {refinement!r} (known: {known})"
-        ) from None
+    prior_fn = generator_named("prior", prior)
+    refinement_fn = generator_named("refinement", refinement)
     rng = grid_rng(seed, grid)
     prior_map = prior_fn(rng, params)
     refinement_map = refinement_fn(rng, params)

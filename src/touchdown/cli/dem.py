@@ -111,7 +111,7 @@ def dem_command(
     from touchdown.dem.build import HazardSettings, terrain_from_dem
     from touchdown.dem.geotiff import read_dem, write_dem
     from touchdown.dem.lunar import LunarParams, lunar_dem
-    from touchdown.terrain import grid_rng, make_terrain, terrain_generators
+    from touchdown.terrain import generator_named, grid_rng, make_terrain
 
     if args.dem is not None and args.generator is not None:
         raise TouchdownError("give either --dem or --generator, not both")
@@ -146,11 +146,7 @@ def dem_command(
         generator = args.generator or "smooth"
         if seed is None:
             raise TouchdownError(f"--seed is required with --generator {generator}")
-        known = terrain_generators()
-        if generator not in known:
-            raise TouchdownError(
-                f"unknown terrain generator {generator!r} (known: {', '.join(sorted(known))})"
-            )
+        generator_named("terrain", generator)
         if generator == "lunar":
             options: dict[str, Any] = {}
             if args.cell_size is not None:

@@ -56,15 +56,16 @@ def plan_reuse(tasks: list[Task]) -> list[Task]:
     computed: dict[Hashable, list[tuple[int, int, str]]] = {}
     planned = []
     for task in tasks:
+        if task.timed:  # every decision timed alone: neither lends nor borrows
+            planned.append(task)
+            continue
         reuse = []
         for spec in task.policies:
             world = _world(task, spec.key)
-            sources = (
-                () if task.timed else _covering(computed.get(world, []), task.first, task.last)
-            )
+            sources = _covering(computed.get(world, []), task.first, task.last)
             if sources:
                 reuse.append((spec.key, sources))
-            elif not task.timed:
+            else:
                 computed.setdefault(world, []).append((task.first, task.last, task.shard_name))
         planned.append(replace(task, reuse=tuple(reuse)) if reuse else task)
     return planned

@@ -123,6 +123,51 @@ def test_compare_api_pairs_on_grids() -> None:
         touchdown.compare(["cvar:alpha=0.8", "cvar:alpha=0.80"], grids=2)
     with pytest.raises(touchdown.TouchdownError, match="a grid is listed twice"):
         touchdown.compare(["mean"], grids=[0, 1, 0])
+    # ... and so is a default spelt out: the same settings once the omitted ones are filled
+    for twice in (["cvar", "cvar:alpha=0.8"], ["mcts-blackbox", "mcts-blackbox:iterations=700"]):
+        with pytest.raises(touchdown.TouchdownError, match=f"'{twice[1]}' is listed twice"):
+            touchdown.compare(twice, grids=1)
+    tiny = Params(**TINY, alpha=0.25)  # under another problem alpha they are two policies
+    assert len(touchdown.compare(["cvar", "cvar:alpha=0.8"], grids=1, params=tiny).summary) == 2
+
+
+def test_format_paired_names_the_regime_of_each_row() -> None:
+    from touchdown.results import format_paired, paired_table
+
+    runs = [
+        touchdown.compare(["mean", "cvar:alpha=0.8"], grids=4, params=Params(**TINY, k=k))
+        for k in (4.0, 15.0)
+    ]
+    text = format_paired(paired_table(pd.concat([r.rows for r in runs]), "mean", n_boot=50))
+    head, _, *lines = text.splitlines()
+    assert head.split()[:2] == ["k", "policy"]
+    assert [line.split()[:3] for line in lines] == [["4", "CVaR", "0.80"], ["15", "CVaR", "0.80"]]
+    single = format_paired(paired_table(runs[0].rows, "mean", n_boot=50))
+    assert single.split()[0] == "policy"  # one regime: no regime column
+
+
+def test_summarize_counts_an_episode_once_and_keeps_regimes_apart(tmp_path: Path) -> None:
+    data = {
+        "name": "mine",
+        "params": TINY,
+        "study": [
+            {"name": "a", "grids": 6, "k": [4, 15], "sigma_noise": [2.0],
+             "policies": ["mean", "cvar:alpha=0.8"]},
+            {"name": "b", "grids": 3, "k": [15], "sigma_noise": [2.0], "policies": ["mean"]},
+        ],
+    }  # fmt: skip
+    run_experiment(parse_experiment(data, "mine"), tmp_path, executor="serial", progress=False)
+    rows = load_results(tmp_path)
+    assert len(rows) == 6 * 2 * 2 + 3  # study b's 3 episodes are stored twice
+    table = touchdown.summarize(rows)  # by the regime column that varies, then policy
+    assert list(table.columns[:2]) == ["k", "policy"] and len(table) == 4
+    own = rows[rows["study"] == "a"]
+    for row in table.itertuples():
+        values = own[(own["k"] == row.k) & (own["policy"] == row.policy)]["landing_value"]
+        assert row.n == 6 and row.mean == pytest.approx(values.mean())
+    # told the studies apart, each study's episodes are its own
+    by_study = touchdown.summarize(rows, by=["study", "k", "policy"])
+    assert by_study["n"].tolist() == [6, 6, 6, 6, 3]
 
 
 @pytest.mark.slow

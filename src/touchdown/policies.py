@@ -372,15 +372,41 @@ def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
     return specs
 
 
-def distinct_policies(specs: Sequence[PolicySpec]) -> None:
-    """Refuse a policy listed twice (by its canonical key: ``cvar:alpha=0.8`` and
-    ``cvar:alpha=0.80`` are one policy): its rows would be pooled as one policy's.
+def distinct_policies(specs: Sequence[PolicySpec], params: Params | None = None) -> None:
+    """Refuse a policy listed twice: its rows would be pooled as one policy's.
+
+    Two specs are one policy when every setting is the same once the omitted ones take their
+    defaults (the problem's ``alpha``, ``beta`` and ``lambda_explore``, the MCTS settings of
+    model §6): ``cvar``, ``cvar:alpha=0.8`` and ``cvar:alpha=0.80`` are one policy under the
+    default α = 0.8.
     """
-    seen: set[str] = set()
+    seen: dict[tuple[object, ...], str] = {}
     for spec in specs:
-        if spec.key in seen:
-            raise TouchdownError(f"policy {spec.key!r} is listed twice")
-        seen.add(spec.key)
+        settled = _settled(spec, params or Params())
+        if settled in seen:
+            same = "" if seen[settled] == spec.key else f" (as {seen[settled]!r})"
+            raise TouchdownError(f"policy {spec.key!r} is listed twice{same}")
+        seen[settled] = spec.key
+
+
+def _settled(spec: PolicySpec, params: Params) -> tuple[object, ...]:
+    """Every setting of ``spec``, the omitted ones at their defaults under ``params``."""
+    from touchdown.mcts.settings import MCTSSettings
+
+    mcts = MCTSSettings()
+    defaults = {
+        "alpha": params.alpha,
+        "iterations": mcts.iterations,
+        "exploration_constant": mcts.exploration_constant,
+        "score": mcts.rollout_score,
+        "lambda_explore": params.lambda_explore,
+        "policy_seed": mcts.seed,
+        "beta": params.beta,
+    }
+    values = [getattr(spec, f.name) for f in fields(spec)]
+    return tuple(
+        defaults.get(f.name) if v is None else v for f, v in zip(fields(spec), values, strict=True)
+    )
 
 
 #: The builders registered by this module, before any user registration: a name whose

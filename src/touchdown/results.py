@@ -19,7 +19,7 @@ column              unit     meaning
 ``grid``            —        grid number g within the seed (model §2); same grid for every policy
 ``policy``          —        canonical policy spec, e.g. ``cvar:explore:alpha=0.25`` (model §9)
 ``label``           —        short name in the paper's words, e.g. ``CVaR 0.25 expl``
-``landing_value``   value    Y at the landing cell, prior + refinement (model §2, §7)
+``landing_value``   value    v = Y(landing cell) − c_move × lateral moves (model §1, §7)
 ``oracle_value``    value    the grid's ``oracle-exact`` landing value (upper bound, model §6)
 ``lateral_moves``   moves    non-``none`` actions taken over the episode (model §1)
 ``landing_i``       cell     row of the landing cell
@@ -61,6 +61,8 @@ from touchdown.sweep import episode_rows, summary_table
 DEFAULTS = {"sensor": "designed", "terrain": "smooth"}
 #: The columns that name one episode's world: the same values mean the same grid and noise.
 WORLD = ("seed", "k", "sigma_noise", "sensor", "terrain", "grid")
+#: The regime columns a default summary groups by when the rows hold more than one value.
+REGIME = ("sensor", "terrain", "k", "sigma_noise")
 #: The per-decision list column, left out unless asked for (it is most of a row's bytes).
 DECISION_TIMES = "step_ms"
 
@@ -125,7 +127,7 @@ def load_results(
 def summarize(
     rows: pd.DataFrame,
     beta: float = ...,
-    by: Sequence[str] = ...,
+    by: Sequence[str] | None = ...,
     n_boot: int = ...,
     seed: int = ...,
 ) -> pd.DataFrame: ...
@@ -133,30 +135,44 @@ def summarize(
 
 @overload
 def summarize(  # type: ignore[overload-cannot-match]
-    rows: ArrayLike, beta: float = ..., by: Sequence[str] = ..., n_boot: int = ..., seed: int = ...
+    rows: ArrayLike,
+    beta: float = ...,
+    by: Sequence[str] | None = ...,
+    n_boot: int = ...,
+    seed: int = ...,
 ) -> Summary: ...
 
 
 def summarize(
     rows: pd.DataFrame | ArrayLike,
     beta: float = 0.5,
-    by: Sequence[str] = ("policy",),
+    by: Sequence[str] | None = None,
     n_boot: int = 1000,
     seed: int = 0,
 ) -> pd.DataFrame | Summary:
     """The §7 table of episode ``rows``: per group of ``by``, n, mean, P1, CE (95 % bootstrap
     intervals), P5, minimum, std and decision time, in first-seen order.
 
+    Each group counts an episode once: rows of one policy on one world (:data:`WORLD`) that
+    several studies hold (a study that reuses another's episodes, the calibration copy of a
+    study's grids) are one episode, unless ``by`` tells the studies apart. Without ``by``,
+    the groups are the policies within each regime column of :data:`REGIME` that takes more
+    than one value in ``rows``, so regimes and sensors are never pooled unasked.
+
     Given an array of landing values instead of rows, the :class:`~touchdown.Summary` of
     those values (:func:`touchdown.metrics.summarize`).
     """
     if not isinstance(rows, pd.DataFrame):
         return summarize_values(rows, beta, n_boot=n_boot, seed=seed)
+    if rows.empty:
+        raise TouchdownError("no rows to summarize")
+    if by is None:
+        by = [c for c in REGIME if c in rows and rows[c].nunique(dropna=False) > 1]
+        by.append("policy")
     missing = [c for c in (*by, "landing_value") if c not in rows]
     if missing:
         raise TouchdownError(f"rows lack column {missing[0]!r}")
-    if rows.empty:
-        raise TouchdownError("no rows to summarize")
+    rows = once_per_world(rows, by)
     if (n_boot, seed) == (1000, 0):
         return summary_table(rows, beta, by=by)
     out = []
@@ -169,6 +185,18 @@ def summarize(
         row.update(summarize_values(values, beta, n_boot=n_boot, seed=seed).to_dict())
         out.append(row)
     return pd.DataFrame(out)
+
+
+def once_per_world(rows: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
+    """``rows`` with one row per (``by`` group, world, policy): the first stored.
+
+    Rows without the world columns (:data:`WORLD`) are returned as they are.
+    """
+    world = [c for c in WORLD if c in rows]
+    if "grid" not in world or "policy" not in rows:
+        return rows
+    keys = list(dict.fromkeys([*by, *world, "policy"]))
+    return rows.drop_duplicates(keys, keep="first")
 
 
 def paired_table(
@@ -271,7 +299,7 @@ def compare(
     specs = [p if isinstance(p, PolicySpec) else PolicySpec.parse(p) for p in policies]
     if not specs:
         raise TouchdownError("no policies given")
-    distinct_policies(specs)
+    distinct_policies(specs, params)
     grid_ids = range(grids) if isinstance(grids, int) else list(grids)
     if not len(grid_ids):
         raise TouchdownError("no grids given")
@@ -294,9 +322,14 @@ def compare(
 
 
 def format_paired(table: pd.DataFrame) -> str:
-    """A plain-text table of :func:`paired`: win/tie/loss and the differences with intervals."""
+    """A plain-text table of :func:`paired_table`: win/tie/loss and the differences with
+    intervals, led by the regime columns that take more than one value in ``table``.
+    """
+    regime = [c for c in REGIME if c in table and table[c].nunique(dropna=False) > 1]
+    widths = {c: max(len(c), *(len(_text(v)) for v in table[c])) for c in regime}
+    lead = "".join(f"{c:<{widths[c]}} " for c in regime)
     head = (
-        f"{'policy':<22} {'W/T/L':>14} {'Δmean [95% CI]':>24} {'ΔP1 [95% CI]':>24}"
+        f"{lead}{'policy':<22} {'W/T/L':>14} {'Δmean [95% CI]':>24} {'ΔP1 [95% CI]':>24}"
         f" {'ΔCE [95% CI]':>24}"
     )
     lines = [head, "-" * len(head)]
@@ -307,8 +340,14 @@ def format_paired(table: pd.DataFrame) -> str:
             f"{getattr(row, m + '_hi'):+6.2f}]"
             for m in ("mean", "p1", "ce")
         ]
-        lines.append(f"{row.label:<22} {wtl:>14} " + " ".join(f"{c:>24}" for c in cells))
+        lead = "".join(f"{_text(getattr(row, c)):<{widths[c]}} " for c in regime)
+        lines.append(f"{lead}{row.label:<22} {wtl:>14} " + " ".join(f"{c:>24}" for c in cells))
     return "\n".join(lines)
+
+
+def _text(value: object) -> str:
+    """A regime value as a table shows it: ``2`` for 2.0, ``0.5``, ``gaussian``."""
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def decision_times(rows: pd.DataFrame) -> np.ndarray:

@@ -121,12 +121,14 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     click.echo(f"actions       {' '.join(record.action_names)}")
 
 
-def parse_policies(text: str) -> list[PolicySpec]:
-    """A comma-separated list of policy specs; aliases (``heuristics``, …) expand in place."""
+def parse_policies(text: str, params: Params) -> list[PolicySpec]:
+    """A comma-separated list of policy specs; aliases (``heuristics``, …) expand in place.
+    A policy listed twice under ``params`` is refused.
+    """
     specs = expand_policies(text.split(","))
     if not specs:
         raise TouchdownError("no policies given")
-    distinct_policies(specs)
+    distinct_policies(specs, params)
     return specs
 
 
@@ -168,9 +170,9 @@ def compare(
     **kwargs: Any,
 ) -> None:
     """Run N grids of one regime for several policies; print mean, P1, CE per policy."""
-    specs = parse_policies(policies)
     changes, _ = pop_problem(kwargs)
     params = Params(**changes)
+    specs = parse_policies(policies, params)
     if baseline is not None:
         key = PolicySpec.parse(baseline).key
         if key not in {s.key for s in specs}:

@@ -318,7 +318,7 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         except TouchdownError as exc:
             raise TouchdownError(f"{where}: {exc}") from None
         try:
-            distinct_policies(policies)
+            distinct_policies(policies, params)
         except TouchdownError as exc:
             raise TouchdownError(f"{where}: {exc}") from None
         role = raw.get("role", "eval")

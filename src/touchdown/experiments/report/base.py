@@ -27,7 +27,7 @@ from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
 from touchdown.plots import is_reference  # noqa: E402
 from touchdown.policies import HEURISTIC_POLICIES, PAPER_POLICIES, PolicySpec  # noqa: E402
-from touchdown.results import WORLD, with_defaults  # noqa: E402
+from touchdown.results import WORLD, once_per_world, with_defaults  # noqa: E402
 
 #: The paper's headline regime (k, σ_noise).
 HEADLINE = (15.0, 5.0)
@@ -83,8 +83,7 @@ class Report:
 
 def dedupe(frame: pd.DataFrame) -> pd.DataFrame:
     """One copy of each (world, policy): the first study that ran it."""
-    keys = [c for c in WORLD if c in frame] + ["policy"]
-    return frame.drop_duplicates(keys, keep="first")
+    return once_per_world(frame)
 
 
 @dataclass(frozen=True)

@@ -131,7 +131,20 @@ def test_refused_resume_names_the_field_and_both_values(tmp_path, changes, needl
     assert needle in str(info.value) and "resume refused" in str(info.value)
 
 
-def test_ctrl_c_prints_the_exact_resume_command(tmp_path, capsys, monkeypatch):
+def _ctrl_c() -> None:
+    raise KeyboardInterrupt
+
+
+def _ctrl_c_in_a_kernel() -> None:
+    # what Python raises when Ctrl-C reaches a compiled kernel (the serial executor)
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as exc:
+        raise SystemError("CPUDispatcher(...) returned a result with an exception set") from exc
+
+
+@pytest.mark.parametrize("raise_it", [_ctrl_c, _ctrl_c_in_a_kernel])
+def test_ctrl_c_prints_the_exact_resume_command(tmp_path, capsys, monkeypatch, raise_it):
     path = tmp_path / "exp.toml"
     path.write_text(
         'name = "mine"\n[params]\nrows = 9\ncols = 9\nz0 = 8\n'
@@ -139,7 +152,7 @@ def test_ctrl_c_prints_the_exact_resume_command(tmp_path, capsys, monkeypatch):
     )
 
     def interrupted(*args, **kwargs):
-        raise KeyboardInterrupt
+        raise_it()
 
     monkeypatch.setattr("touchdown.cli.experiments.run_experiment", interrupted)
     out = tmp_path / "my out"
@@ -151,6 +164,18 @@ def test_ctrl_c_prints_the_exact_resume_command(tmp_path, capsys, monkeypatch):
         f"touchdown: interrupted; finished shards are kept, continue with: touchdown run "
         f"{path} --out '{out}' --executor serial --resume"
     )
+
+
+def test_a_system_error_that_is_not_a_ctrl_c_is_not_taken_for_one(tmp_path, monkeypatch):
+    path = tmp_path / "exp.toml"
+    path.write_text('name = "mine"\n[[study]]\nname = "main"\ngrids = 2\npolicies = ["mean"]\n')
+
+    def broken(*args, **kwargs):
+        raise SystemError("a real fault")
+
+    monkeypatch.setattr("touchdown.cli.experiments.run_experiment", broken)
+    with pytest.raises(SystemError, match="a real fault"):
+        main(["run", str(path), "--out", str(tmp_path / "o"), "--executor", "serial"])
 
 
 def test_fifo_makespan_does_not_split_a_task_among_workers():

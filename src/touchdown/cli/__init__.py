@@ -61,7 +61,26 @@ def main(argv: list[str] | None = None) -> int:
     except (click.Abort, KeyboardInterrupt):
         click.echo(f"touchdown: interrupted{_resume_hint(argv)}", err=True)
         return 130
+    except SystemError as exc:
+        if not _interrupted(exc):
+            raise
+        click.echo(f"touchdown: interrupted{_resume_hint(argv)}", err=True)
+        return 130
     return 0
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` stands for a Ctrl-C: a compiled kernel that a KeyboardInterrupt reaches
+    returns with it set, and Python raises a SystemError caused by it instead.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
 
 
 #: Commands whose interrupted run continues with ``--resume`` (finished shards are kept).

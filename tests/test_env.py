@@ -225,8 +225,10 @@ def test_bad_use_is_refused():
     with pytest.raises(TouchdownError, match="reset"):
         env.step(0)
     env.reset(seed=0)
-    with pytest.raises(TouchdownError, match="illegal action"):
-        env.step(5)
+    for action in (5, -1, 2.5, 2.0, "1", None, np.array([2])):
+        with pytest.raises(TouchdownError, match="illegal action"):
+            env.step(action)
+    assert env.altitude == PARAMS.z0  # nothing was stepped
     wrong = make_terrain(Params(rows=5, cols=5), seed=0)
     with pytest.raises(TouchdownError, match="does not match"):
         env.reset(options={"terrain": wrong})

@@ -12,7 +12,7 @@ import gymnasium
 import numpy as np
 import pytest
 
-from touchdown import Params, make_terrain, run_episode
+from touchdown import Params, TouchdownError, make_terrain, run_episode
 from touchdown.env import ENV_ID, FlatObservation, PolicyAgent, SiteSelectionEnv
 from touchdown.planners import oracle_exact_target
 from touchdown.vector_env import spawn_seeds
@@ -127,6 +127,18 @@ def test_vector_infos_are_numeric_arrays():
         envs.close()
 
 
+def test_vector_step_refuses_a_wrong_number_of_actions():
+    envs = gymnasium.make_vec(ENV_ID, num_envs=2, **SMALL)
+    try:
+        envs.reset(seed=1)
+        for actions in (np.array([0]), np.array([0, 1, 2]), np.array([[0, 1]])):
+            with pytest.raises(TouchdownError, match="one action per environment: 2 actions"):
+                envs.step(actions)
+        assert envs.envs[0].unwrapped.altitude == PARAMS.z0  # nothing was stepped
+    finally:
+        envs.close()
+
+
 def test_make_vec_seeds_are_spawned_streams():
     envs = gymnasium.make_vec(ENV_ID, num_envs=3, **SMALL)
     assert type(envs).__name__ == "SiteSelectionVectorEnv"
@@ -168,6 +180,13 @@ def test_flat_observation_wrapper():
     assert tuple(obs[-3:]) == (*PARAMS.start_cell, PARAMS.z0)
     obs, *_ = env.step(1)
     assert obs[-1] == PARAMS.z0 - 1
+
+
+def test_flat_observation_passes_the_environment_checker():
+    # the checker re-creates the wrapper from its recorded constructor arguments
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(FlatObservation(SiteSelectionEnv(**SMALL)), skip_render_check=True)
 
 
 def test_gaussian_sensor_observation_is_the_posterior():

@@ -204,9 +204,12 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
             raise TouchdownError("call reset() before step()")
         if self.altitude <= 0:
             raise TouchdownError("the episode has ended (touchdown); call reset()")
+        if not self.action_space.contains(action):
+            raise TouchdownError(
+                f"illegal action {action!r}; an action is an integer 0..{len(ACTIONS) - 1} "
+                f"({', '.join(ACTIONS)})"
+            )
         a = int(action)
-        if not self.action_space.contains(a):
-            raise TouchdownError(f"illegal action {action!r}; actions are 0..{len(ACTIONS) - 1}")
         params = self.episode_params
         reward = -params.c_move if is_lateral(a) else 0.0
         self.cell = move(self.cell, a, params.shape)
@@ -335,7 +338,9 @@ class PolicyAgent:
         return int(self.policy.act(belief, cell, z))
 
 
-class FlatObservation(gym.ObservationWrapper[np.ndarray, np.int64, Observation]):
+class FlatObservation(
+    gym.ObservationWrapper[np.ndarray, np.int64, Observation], gym.utils.RecordConstructorArgs
+):
     """The observation as one float64 vector, for RL libraries that want a flat ``Box``.
 
     Layout: ``mu`` row-major (rows·cols values), ``sigma`` row-major (rows·cols), then the
@@ -343,7 +348,8 @@ class FlatObservation(gym.ObservationWrapper[np.ndarray, np.int64, Observation])
     """
 
     def __init__(self, env: gym.Env[Observation, np.int64]):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
         base = env.unwrapped
         if not isinstance(base, SiteSelectionEnv):
             raise TouchdownError(

@@ -16,6 +16,7 @@ import numpy as np
 from gymnasium.vector import SyncVectorEnv
 
 from touchdown.env import SiteSelectionEnv
+from touchdown.errors import TouchdownError
 
 
 def spawn_seeds(seed: int, count: int) -> list[int]:
@@ -43,6 +44,16 @@ class SiteSelectionVectorEnv(SyncVectorEnv):
         if isinstance(seed, int | np.integer):
             seed = list(spawn_seeds(int(seed), self.num_envs))
         return super().reset(seed=seed, options=options)
+
+    def step(self, actions: Any) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
+        """Step every sub-environment with its action: ``actions`` holds one per environment."""
+        shape = np.shape(actions)
+        if shape != (self.num_envs,):
+            raise TouchdownError(
+                f"step() takes one action per environment: {self.num_envs} actions, "
+                f"got an array of shape {shape}"
+            )
+        return super().step(actions)
 
 
 def make_vector_env(num_envs: int = 1, **kwargs: Any) -> SiteSelectionVectorEnv:

@@ -493,11 +493,49 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
     assert all("__lunar__" in n for n in names) and len(set(names)) == 2
     run_experiment(exp, tmp_path / "out", workers=1, executor="serial")
     rows = load_episodes(tmp_path / "out")
-    assert set(rows["terrain"]) == {"lunar"} and set(rows["sensor"]) == {"designed", "gaussian"}
+    # the rows name the generator with its parameters: not the same world as plain lunar
+    assert set(rows["terrain"]) == {"lunar(rock_abundance=0.05)"}
+    assert set(rows["sensor"]) == {"designed", "gaussian"}
     drawn = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.05)
     one = rows[(rows.grid == 1) & (rows.policy == "oracle-exact")]
     assert np.allclose(one["sigma_noise"], drawn.sigma_noise)
     assert np.allclose(one["landing_value"], one["oracle_value"])
+
+
+def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
+    from touchdown.experiments.report import write_report
+    from touchdown.experiments.runner import run_experiment
+    from touchdown.results import load_results, summarize
+
+    study = {"grids": 2, "k": [15], "terrain": "lunar", "policies": ["mean"]}
+    exp = parse_experiment(
+        {
+            "name": "phys",
+            "params": {"rows": 8, "cols": 8, "z0": 8, "z_upd": 6},
+            "study": [
+                {**study, "name": "plain"},
+                {**study, "name": "rocky", "terrain_params": {"rock_abundance": 0.2}},
+            ],
+        },
+        "t",
+    )
+    run_experiment(exp, tmp_path, workers=1, executor="serial", progress=False)
+    rows = load_results(tmp_path)
+    assert sorted(set(rows["terrain"])) == ["lunar", "lunar(rock_abundance=0.2)"]
+    table = summarize(rows)  # one group per terrain (σ_noise is each grid's), none dropped
+    assert table["terrain"].tolist() == ["lunar", "lunar(rock_abundance=0.2)"]
+    assert "sigma_noise" not in table and table["n"].tolist() == [2, 2]
+    rocky = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.2)
+    mine = rows[(rows["study"] == "rocky") & (rows["grid"] == 1)]
+    assert np.allclose(mine["sigma_noise"], rocky.sigma_noise)
+    write_report(tmp_path)  # product (h) regenerates each terrain with its own parameters
+    stats = pd.read_csv(tmp_path / "tables" / "physical_refinement.csv")
+    drawn = [make_terrain(exp.params, 0, g, generator="lunar", **options) for g in (0, 1)
+             for options in ({}, {"rock_abundance": 0.2})]  # fmt: skip
+    assert stats["terrains"].iloc[0] == 4
+    assert stats["std (σ_noise) mean"].iloc[0] == pytest.approx(
+        np.mean([t.refinement.std() for t in drawn])
+    )
 
 
 def test_the_gym_environment_lands_on_lunar_terrain():

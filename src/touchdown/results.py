@@ -167,6 +167,7 @@ def summarize(
     if rows.empty:
         raise TouchdownError("no rows to summarize")
     if by is None:
+        rows = regimes(rows)
         by = [c for c in REGIME if c in rows and rows[c].nunique(dropna=False) > 1]
         by.append("policy")
     missing = [c for c in (*by, "landing_value") if c not in rows]
@@ -176,7 +177,7 @@ def summarize(
     if (n_boot, seed) == (1000, 0):
         return summary_table(rows, beta, by=by)
     out = []
-    for keys, group in rows.groupby(list(by), sort=False):
+    for keys, group in rows.groupby(list(by), sort=False, dropna=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
         row: dict[str, object] = dict(zip(by, keys, strict=True))
         if "label" in group:
@@ -185,6 +186,18 @@ def summarize(
         row.update(summarize_values(values, beta, n_boot=n_boot, seed=seed).to_dict())
         out.append(row)
     return pd.DataFrame(out)
+
+
+def regimes(rows: pd.DataFrame) -> pd.DataFrame:
+    """``rows`` with ``sigma_noise`` left empty (NaN) on physical terrains: a DEM terrain sets
+    σ_noise per grid from its refinement, so there its regime is k alone.
+    """
+    if "sigma_noise" not in rows or "terrain" not in rows:
+        return rows
+    smooth = rows["terrain"] == "smooth"
+    if smooth.all():
+        return rows
+    return rows.assign(sigma_noise=rows["sigma_noise"].where(smooth))
 
 
 def once_per_world(rows: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
@@ -225,7 +238,7 @@ def paired_table(
     out = []
     if "sigma_noise" in group_cols and "terrain" in rows:
         # a physical terrain sets σ_noise per grid: its regime is k alone (σ_noise shown NaN)
-        rows = rows.assign(sigma_noise=rows["sigma_noise"].where(rows["terrain"] == "smooth"))
+        rows = regimes(rows)
         world = [c for c in world if c != "sigma_noise"]
     groups = rows.groupby(group_cols, sort=False, dropna=False) if group_cols else [((), rows)]
     for keys, group in groups:

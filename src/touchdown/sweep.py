@@ -279,7 +279,7 @@ def summary_table(
 ) -> pd.DataFrame:
     """One row per group of ``by``: the §7 metrics of its landing values, in first-seen order."""
     out = []
-    for keys, group in episodes.groupby(list(by), sort=False):
+    for keys, group in episodes.groupby(list(by), sort=False, dropna=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
         row = dict(zip(by, keys, strict=True))
         if "label" in group:

@@ -49,10 +49,17 @@ def autocorrelation(field: np.ndarray, lags: tuple[int, ...] = LAGS) -> np.ndarr
     return np.array(out)
 
 
+#: The generator and parameters behind each ``terrain`` label of the rows.
+Terrains = Mapping[str, tuple[str, Mapping[str, Any]]]
+
+
 def refinement_statistics(
-    episodes: pd.DataFrame, params: Params, terrain_params: Mapping[str, Any] | None = None
+    episodes: pd.DataFrame, params: Params, terrains: Terrains | None = None
 ) -> tuple[pd.DataFrame, np.ndarray]:
     """Regenerate the rows' physical terrains and measure their refinement.
+
+    ``terrains`` maps a row's ``terrain`` label to its generator and parameters (a study's
+    ``terrain`` and ``terrain_params``); a label not in it is a generator without parameters.
 
     Returns:
         One row per terrain (seed, grid, std, skewness, excess kurtosis, KS distance to the
@@ -64,10 +71,9 @@ def refinement_statistics(
     pooled = []
     keys = episodes[["terrain", "seed", "grid"]].drop_duplicates().sort_values(["seed", "grid"])
     for (name, seed), group in keys.groupby(["terrain", "seed"], sort=True):
+        generator, options = (terrains or {}).get(str(name), (str(name), {}))
         for grid in group["grid"].to_numpy()[:MAX_TERRAINS]:
-            land = make_terrain(
-                params, int(seed), int(grid), generator=str(name), **dict(terrain_params or {})
-            )
+            land = make_terrain(params, int(seed), int(grid), generator=generator, **options)
             r = land.refinement
             std = float(r.std())
             z = (r - r.mean()) / std if std > 0 else np.zeros_like(r)
@@ -199,7 +205,7 @@ def physical_product(
     episodes: pd.DataFrame,
     out_dir: str | Path,
     params: Params,
-    terrain_params: Mapping[str, Any] | None = None,
+    terrains: Terrains | None = None,
 ) -> str:
     """The tables, figure and refinement statistics of product (h) from stored rows (module
     docstring); its claims are :mod:`touchdown.experiments.report.physical`'s.
@@ -208,8 +214,8 @@ def physical_product(
         episodes: Episode rows; those with ``terrain`` other than ``smooth`` are used.
         out_dir: Where ``tables/`` and ``figures/`` are written.
         params: The experiment's parameters (grid size, β) to regenerate terrains with.
-        terrain_params: The generator's parameters of the physical study (as in its
-            ``[study.terrain_params]``).
+        terrains: The generator and parameters behind each ``terrain`` label of the rows
+            (:func:`refinement_statistics`).
 
     Returns:
         The Markdown section.
@@ -222,7 +228,7 @@ def physical_product(
     if rows.empty:
         return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n"
     table = physical_table(rows, params.beta)
-    refinement, pooled = refinement_statistics(rows, params, terrain_params)
+    refinement, pooled = refinement_statistics(rows, params, terrains)
     acf = refinement[[f"acf_{lag}" for lag in LAGS]].mean()
     white = 2.0 / np.sqrt(2 * params.rows * params.cols)
     summary = pd.DataFrame(

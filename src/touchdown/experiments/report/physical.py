@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from touchdown.experiments.config import terrain_label
 from touchdown.experiments.report.base import Report, Rows
 from touchdown.experiments.report.claims import (
     ClaimResult,
@@ -39,11 +40,15 @@ def _params(manifest: dict[str, Any]) -> Params:
     return Params(**raw)
 
 
-def _terrain_params(manifest: dict[str, Any]) -> dict[str, Any] | None:
+def _terrains(manifest: dict[str, Any]) -> dict[str, tuple[str, dict[str, Any]]]:
+    """The generator and parameters behind each physical ``terrain`` label of the rows."""
+    out = {}
     for study in manifest.get("studies", []):
-        if study.get("terrain", "smooth") != "smooth":
-            return dict(study.get("terrain_params", {}))
-    return None
+        name = study.get("terrain", "smooth")
+        if name != "smooth":
+            options = dict(study.get("terrain_params", {}))
+            out[terrain_label(name, options.items())] = (name, options)
+    return out
 
 
 def _paired(
@@ -121,6 +126,6 @@ def physical_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         return None
     from touchdown.dem.report import physical_product as section
 
-    text = section(lunar, report.out, _params(rows.manifest), _terrain_params(rows.manifest))
+    text = section(lunar, report.out, _params(rows.manifest), _terrains(rows.manifest))
     report.add(text)
     return physical_claims(lunar, rows.beta)

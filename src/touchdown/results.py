@@ -15,7 +15,8 @@ column              unit     meaning
 ``k``               —        schedule sharpness k of the regime (model §3)
 ``sigma_noise``     value    σ_noise of the regime: scale of the refinement Δ (model §2)
 ``sensor``          —        sensor model (model §3, §10): ``designed`` or ``gaussian``
-``terrain``         —        terrain generator: ``smooth`` (model §2) or a DEM generator
+``terrain``         —        ``smooth`` (model §2) or a DEM generator, with a study's
+                             ``terrain_params`` when given: ``lunar(rock_abundance=0.05)``
 ``grid``            —        grid number g within the seed (model §2); same grid for every policy
 ``policy``          —        canonical policy spec, e.g. ``cvar:explore:alpha=0.25`` (model §9)
 ``label``           —        short name in the paper's words, e.g. ``CVaR 0.25 expl``

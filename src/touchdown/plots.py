@@ -45,7 +45,9 @@ def primary_figure(
         values = table[col].to_numpy()
         lo_all = min(0.0, float(np.min(table[lo])))
         hi_all = float(np.max(table[hi]))
-        ax.set_xlim(lo_all, hi_all + 0.15 * (hi_all - lo_all))
+        # room for the labels on the right, and for a negative interval's cap on the left
+        pad = 0.03 * (hi_all - lo_all) if lo_all < 0 else 0.0
+        ax.set_xlim(lo_all - pad, hi_all + 0.15 * (hi_all - lo_all))
         err = np.vstack([values - table[lo].to_numpy(), table[hi].to_numpy() - values])
         for yi, policy, value, e_lo, e_hi in zip(
             y, table["policy"], values, err[0], err[1], strict=True

@@ -89,7 +89,8 @@ def _draw_path(ax: Axes, path: Sequence[Cell]) -> None:
     jj = [c[1] for c in path]
     ax.plot(jj, ii, color=PATH_COLOUR, lw=1.6, path_effects=OUTLINE)
     ax.plot(jj[0], ii[0], "s", ms=8, mfc="none", mec=PATH_COLOUR, mew=1.5, path_effects=OUTLINE)
-    ax.plot(jj[-1], ii[-1], "o", ms=7, mfc=PATH_COLOUR, mec="black", mew=1.0)
+    # above the target's star (zorder 3): a lander on its target shows in the star's middle
+    ax.plot(jj[-1], ii[-1], "o", ms=7, mfc=PATH_COLOUR, mec="black", mew=1.0, zorder=4)
 
 
 def _draw_sensing(ax: Axes, cell: Cell, altitude: int, params: Params) -> None:
@@ -104,7 +105,7 @@ def _draw_sensing(ax: Axes, cell: Cell, altitude: int, params: Params) -> None:
 
 def _draw_target(ax: Axes, target: Cell | None) -> None:
     if target is not None:
-        ax.plot(target[1], target[0], "*", ms=14, mfc=TARGET_COLOUR, mec="black", mew=0.8)
+        ax.plot(target[1], target[0], "*", ms=14, mfc=TARGET_COLOUR, mec="black", mew=0.8, zorder=3)
 
 
 def _legend_handles(reveal: bool) -> list[Line2D | Patch]:

@@ -110,10 +110,16 @@ def write_report(out: str | Path, baseline: str | None = None, per_study: bool =
             raise TouchdownError(f"baseline {baseline!r} did not run in {out}")
     manifest = rows.manifest
     report = Report(out, rows.beta)
+    stored = f"{len(rows.all)} episodes in `episodes/`"
+    if len(rows.raw) != len(rows.all):
+        stored = (
+            f"{len(rows.all)} distinct episodes; `episodes/` holds {len(rows.raw)} rows, as an "
+            "episode that several studies run is stored in each"
+        )
     report.add(
         f"# touchdown reproduction report: `{manifest['name']}`\n\n{manifest['description']}\n\n"
         f"Every number below is computed from the stored episode rows "
-        f"({len(rows.all)} episodes in `episodes/`); β = {rows.beta:g} (the metric's). Regimes "
+        f"({stored}); β = {rows.beta:g} (the metric's). Regimes "
         "are (k, σ_noise). Intervals of single policies are 95 % percentile bootstraps (1000 "
         "resamples); claims use paired bootstraps of differences on the same grids."
     )

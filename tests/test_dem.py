@@ -202,9 +202,16 @@ def bad_files(tmp_path):
         transform=from_origin(10.0, 50.0, 1e-5, 1e-5), crs="EPSG:4326",
     ) as dst:  # fmt: skip
         dst.write(np.zeros((40, 40)), 1)
+    feet = tmp_path / "feet.tif"
+    with rasterio.open(
+        feet, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
+        transform=from_origin(1e6, 2e5, 0.5, 0.5), crs="EPSG:2263",
+    ) as dst:  # fmt: skip
+        dst.write(np.zeros((40, 40)), 1)
     empty = tmp_path / "empty.tif"
     write_tif(empty, np.full((40, 40), -1.0), from_origin(0, 20, 0.5, 0.5), nodata=-1.0)
     return {
+        "feet": (feet, "unit is the US survey foot, not the metre"),
         "not a raster": (text, "is not a raster"),
         "no pixel size": (bare, "no pixel size"),
         "smaller than a cell": (tiny, "smaller than one"),
@@ -225,6 +232,7 @@ def bad_files(tmp_path):
         "all no-data",
         "missing",
         "geographic",
+        "feet",
     ],
 )
 def test_bad_dem_file_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
@@ -424,6 +432,8 @@ def test_terrain_command_writes_what_the_lunar_generator_draws(tmp_path, capsys)
         (["--save-dem", "x.tif"], "--save-dem is for --generator lunar"),
         (["--seed", 3], "--seed does not apply to --dem"),
         (["--cell-size", 0.8], "too few to fit a plane"),
+        (["--orbital-gsd", 0.1], "finer than the DEM's 0.5 m pixels"),
+        (["--orbital-gsd", 25], "wider than the DEM (20 m across)"),
     ],
 )
 def test_bad_dem_options_are_one_line(tmp_path, capsys, extra, words):

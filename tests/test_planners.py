@@ -358,3 +358,18 @@ def test_window_planner_is_the_whole_grid_planner(explore, sensor):
         assert window.windowed and not whole.windowed
         assert window.act(belief, cell, z) == whole.act(belief, cell, z)
         assert window.last_target == whole.last_target, (name, shape, cell, z)
+
+
+def test_policies_that_differ_in_a_setting_have_different_labels():
+    specs = [
+        "cvar:alpha=0.1", "cvar:alpha=0.9", "evar:alpha=0.1", "mcts-cvar:alpha=0.3",
+        "mcts-blackbox:score=cvar:alpha=0.1", "mcts-blackbox:score=cvar:alpha=0.9",
+        "mcts-belief:score=evar:alpha=0.2", "mcts-belief:score=evar", "mcts-belief",
+        "mcts-belief:policy-seed=3", "mcts-blackbox:iterations=100", "entropic-max:beta=2",
+        "entropic-max:explore:beta=2", "mean:explore:lambda-explore=0.1", "mean:explore",
+    ]  # fmt: skip
+    labels = [PolicySpec.parse(s).label for s in specs]
+    assert len(set(labels)) == len(labels), labels
+    assert PolicySpec.parse("mcts-blackbox:score=cvar:alpha=0.1").label == (
+        "MCTS Blackbox (cvar) α=0.1"
+    )

@@ -103,8 +103,30 @@ def test_json_record_fields():
 
 def test_illegal_action_is_refused():
     terrain = make_terrain(PARAMS, 0)
-    with pytest.raises(ValueError, match="illegal action"):
-        run_episode(Recorder(PARAMS, actions=[7] * PARAMS.z0), terrain, PARAMS)
+    for bad in (7, -1, 2.5, "up"):
+        with pytest.raises(TouchdownError, match="illegal action"):
+            run_episode(Recorder(PARAMS, actions=[bad] * PARAMS.z0), terrain, PARAMS)
+
+
+class _Aims:
+    """Holds still and names ``target`` as its target."""
+
+    def __init__(self, target):
+        self.last_target = target
+
+    def act(self, belief, cell, z):
+        return 4
+
+
+def test_a_policy_target_is_a_flat_index_or_a_cell():
+    terrain = make_terrain(PARAMS, 0)
+    cols = PARAMS.cols
+    flat = run_episode(_Aims(2 * cols + 3), terrain, PARAMS)
+    pair = run_episode(_Aims((2, 3)), terrain, PARAMS)
+    assert flat.targets == pair.targets == ((2, 3),) * PARAMS.z0
+    for bad in ((2, 3, 4), (PARAMS.rows, 0), PARAMS.rows * cols, "corner", 2.0):
+        with pytest.raises(TouchdownError, match="set last_target to"):
+            run_episode(_Aims(bad), terrain, PARAMS)
 
 
 def test_shape_mismatch_is_refused():

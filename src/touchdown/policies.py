@@ -139,6 +139,8 @@ class PolicySpec:
             base = f"{base} {self.alpha:.2f}"
         if self.score is not None and self.name in SAMPLING_POLICIES:
             base = f"{base} ({self.score})"
+        if self.name not in ("cvar", "evar", "mcts-cvar") and self.alpha is not None:
+            base = f"{base} α={self.alpha:g}"  # a rollout score's or a user score's α
         if self.iterations is not None:
             base = f"{base} n={self.iterations}"
         if self.beta is not None:

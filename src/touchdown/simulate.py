@@ -126,11 +126,13 @@ def run_episode(
         t0 = clock()
         action = agent.act(belief, cell, z)
         seconds.append(clock() - t0)
-        target = getattr(agent, "last_target", None)
-        targets.append(None if target is None else unravel(int(target), shape))
+        targets.append(_target_cell(getattr(agent, "last_target", None), shape, name))
+        if not isinstance(action, int | np.integer) or not 0 <= action < len(ACTIONS):
+            raise TouchdownError(
+                f"policy {name} returned an illegal action {action!r} (an action is an integer "
+                f"0..{len(ACTIONS) - 1}: {', '.join(ACTIONS)})"
+            )
         action = int(action)
-        if not 0 <= action < len(ACTIONS):
-            raise ValueError(f"policy {name} returned an illegal action {action}")
         actions.append(action)
         cell = move(cell, action, shape)
         path.append(cell)
@@ -155,3 +157,23 @@ def step_ms(record: EpisodeRecord) -> tuple[float, float]:
     """(mean, median) decision time of an episode in milliseconds."""
     ms = np.asarray(record.step_seconds) * 1e3
     return float(ms.mean()), float(np.median(ms))
+
+
+def _target_cell(target: Any, shape: tuple[int, int], name: str) -> tuple[int, int] | None:
+    """A policy's ``last_target`` as a cell: a row-major flat index, an (i, j) pair or None."""
+    if target is None:
+        return None
+    if isinstance(target, int | np.integer) and 0 <= target < shape[0] * shape[1]:
+        return unravel(int(target), shape)
+    if (
+        isinstance(target, tuple | list | np.ndarray)
+        and len(target) == 2
+        and all(isinstance(x, int | np.integer) for x in target)
+        and 0 <= target[0] < shape[0]
+        and 0 <= target[1] < shape[1]
+    ):
+        return int(target[0]), int(target[1])
+    raise TouchdownError(
+        f"policy {name} set last_target to {target!r}: it is a cell of the {shape[0]}x{shape[1]} "
+        "grid, as a row-major flat index or an (i, j) pair, or None"
+    )

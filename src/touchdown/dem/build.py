@@ -127,6 +127,18 @@ def terrain_from_dem(
     dem = np.asarray(dem, dtype=np.float64)
     if np.all(np.isnan(dem)):
         raise TouchdownError("the DEM holds no data (every pixel is no-data)")
+    gsd = settings.orbital_gsd_m
+    if gsd < pixel * (1 - 1e-9):
+        raise TouchdownError(
+            f"orbital GSD {gsd:g} m is finer than the DEM's {pixel:g} m pixels: the orbital map "
+            "behind the prior cannot be sharper than the DEM"
+        )
+    extent = min(dem.shape) * pixel
+    if gsd > extent:
+        raise TouchdownError(
+            f"orbital GSD {gsd:g} m is wider than the DEM ({extent:g} m across): the prior "
+            "would be one flat block"
+        )
     hazard = assess(dem, pixel, settings.cell_m, settings.pad_m)
     orbital = assess(
         orbital_view(dem, pixel, settings.orbital_gsd_m), pixel, settings.cell_m, settings.pad_m

@@ -37,6 +37,7 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
                 transform = src.transform
                 nodata = src.nodata
                 geographic = src.crs is not None and src.crs.is_geographic
+                units = None if src.crs is None or geographic else src.crs.linear_units
                 georeferenced = not transform.is_identity
                 band = src.read(1, masked=False).astype(np.float64)
     except RasterioIOError:
@@ -45,6 +46,11 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
         raise TouchdownError(
             f"DEM file {path} is in geographic coordinates (degrees per pixel); reproject it "
             "to a projected CRS in metres"
+        )
+    if georeferenced and units is not None and units.lower() not in ("metre", "meter", "m"):
+        raise TouchdownError(
+            f"DEM file {path} is in a CRS whose unit is the {units}, not the metre; reproject "
+            "it to a projected CRS in metres (heights in metres too)"
         )
     if georeferenced:
         if pixel_size is not None:

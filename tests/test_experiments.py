@@ -180,6 +180,7 @@ def test_import_brings_a_users_score_to_the_command_line_and_to_dask_workers(
     )
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(plugins, "LOADED", [])
+    monkeypatch.setattr(plugins, "DIGESTS", {})
     try:
         run = ["run", "s.toml", "--executor", "dask", "--workers", "1"]
         assert main([*run, "--out", "without"]) == 2
@@ -191,6 +192,21 @@ def test_import_brings_a_users_score_to_the_command_line_and_to_dask_workers(
         assert main(["--import", "no_such_module_here", *run, "--out", "x"]) == 2
         err = capsys.readouterr().err
         assert "cannot import module 'no_such_module_here' given to --import" in err
+        # a worker that imported another version of the module refuses the run's tasks
+        with pytest.raises(TouchdownError, match="another version of module 'td_plugin_lcb'"):
+            plugins.load_plugins(["td_plugin_lcb"], {"td_plugin_lcb": "0" * 64})
+        # the module changed (a new command imports it afresh): its stored rows are another
+        # code's, so a resume into them is refused
+        (tmp_path / "td_plugin_lcb.py").write_text(
+            (tmp_path / "td_plugin_lcb.py").read_text().replace("2.0", "3.0")
+        )
+        SCORES.pop("lcb-two", None)
+        sys.modules.pop("td_plugin_lcb", None)
+        plugins.LOADED.clear()
+        plugins.DIGESTS.clear()
+        assert main(["--import", "td_plugin_lcb", *run, "--out", "with", "--resume"]) == 2
+        err = capsys.readouterr().err
+        assert "module 'td_plugin_lcb' given to --import changed since the stored shards" in err
     finally:
         SCORES.pop("lcb-two", None)
         sys.modules.pop("td_plugin_lcb", None)

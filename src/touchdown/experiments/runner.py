@@ -145,9 +145,11 @@ def write_shard(frame: pd.DataFrame, path: Path) -> None:
     atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
-def _run_in_worker(task: Task, modules: tuple[str, ...]) -> pd.DataFrame:
-    """:func:`run_task` in a worker process, once the user's modules are imported there."""
-    plugins.load_plugins(modules)
+def _run_in_worker(task: Task, modules: dict[str, str]) -> pd.DataFrame:
+    """:func:`run_task` in a worker process, once the user's modules (name: source digest,
+    :func:`touchdown.plugins.loaded`) are imported there, each the run's version.
+    """
+    plugins.load_plugins(modules, modules)
     return run_task(task)
 
 
@@ -157,7 +159,7 @@ def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tu
 
 
 def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
-    modules = tuple(plugins.LOADED)
+    modules = plugins.loaded()
     with ProcessPoolExecutor(max_workers=workers) as pool:
         pending: dict[Future[pd.DataFrame], Task] = {}
         queue = iter(tasks)
@@ -213,7 +215,7 @@ class _Dask:
         from dask.distributed import as_completed
 
         try:
-            modules = tuple(plugins.LOADED)
+            modules = plugins.loaded()
             futures = {
                 self.client.submit(_run_in_worker, t, modules, pure=False): t for t in self.tasks
             }
@@ -425,6 +427,13 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
     for key in sorted(set(old_params) | set(new_params)):
         if old_params.get(key) != new_params.get(key):
             return f"[params] {key} was {old_params.get(key)!r}, now {new_params.get(key)!r}"
+    old_imports, new_imports = stored.get("imports", {}), new.get("imports", {})
+    for name, digest in old_imports.items():  # a module may be added or left out, not changed
+        if name in new_imports and new_imports[name] != digest:
+            return (
+                f"module {name!r} given to --import changed since the stored shards (source "
+                f"sha256 {digest[:12]}…, now {new_imports[name][:12]}…)"
+            )
     studies = {s["name"]: s for s in new["studies"]}
     for old in stored["studies"]:
         study = studies.get(old["name"])
@@ -462,12 +471,15 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
             entry["terrain"] = s.terrain
             entry["terrain_params"] = dict(s.terrain_params)
         studies.append(entry)
-    return {
+    manifest: dict[str, Any] = {
         "name": experiment.name,
         "description": experiment.description,
         "params": experiment.params.to_dict(),
         "studies": studies,
     }
+    if plugins.LOADED:  # only then: manifests of runs without --import stay as they were
+        manifest["imports"] = plugins.loaded()
+    return manifest
 
 
 def load_episodes(out: str | Path) -> pd.DataFrame:

@@ -512,6 +512,22 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
     assert np.allclose(one["landing_value"], one["oracle_value"])
 
 
+def test_terrain_labels_read_back():
+    from touchdown.sweep import episode_rows
+    from touchdown.terrain import parse_terrain_label, terrain_label
+
+    for options in ({}, {"rock_abundance": 0.05}, {"hurst": 0.7, "cell_m": 4}):
+        label = terrain_label("lunar", options.items())
+        assert parse_terrain_label(label) == ("lunar", options)
+    with pytest.raises(TouchdownError, match="not a terrain label"):
+        parse_terrain_label("lunar(rock=")
+    # the one sweep function labels its rows, as the experiment runner stores them
+    params = Params(rows=8, cols=8, z0=8, z_upd=6)
+    rows = episode_rows(params, [PolicySpec.parse("mean")], 0, [0], terrain="lunar",
+                        terrain_options={"rock_abundance": 0.2})  # fmt: skip
+    assert rows[0]["terrain"] == "lunar(rock_abundance=0.2)"
+
+
 def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
     from touchdown.experiments.report import write_report
     from touchdown.experiments.runner import run_experiment
@@ -538,7 +554,17 @@ def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
     rocky = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.2)
     mine = rows[(rows["study"] == "rocky") & (rows["grid"] == 1)]
     assert np.allclose(mine["sigma_noise"], rocky.sigma_noise)
+    # by σ_noise too, a lunar grid's own σ_noise is not a regime
+    assert summarize(rows, by=["terrain", "k", "sigma_noise", "policy"])["n"].tolist() == [2, 2]
+    # a shard written before rows carried the parameters is labelled from the manifest
+    shard = sorted((tmp_path / "episodes").glob("rocky*.parquet"))[0]
+    old = pd.read_parquet(shard)
+    old.assign(terrain="lunar").to_parquet(shard, index=False)
+    pd.testing.assert_frame_equal(load_results(tmp_path), rows)
     write_report(tmp_path)  # product (h) regenerates each terrain with its own parameters
+    physical = pd.read_csv(tmp_path / "tables" / "physical.csv")
+    assert sorted(set(physical["terrain"])) == ["lunar", "lunar(rock_abundance=0.2)"]
+    assert physical["grids"].tolist() == [2, 2]
     stats = pd.read_csv(tmp_path / "tables" / "physical_refinement.csv")
     drawn = [make_terrain(exp.params, 0, g, generator="lunar", **options) for g in (0, 1)
              for options in ({}, {"rock_abundance": 0.2})]  # fmt: skip

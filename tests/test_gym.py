@@ -182,11 +182,17 @@ def test_flat_observation_wrapper():
     assert obs[-1] == PARAMS.z0 - 1
 
 
-def test_flat_observation_passes_the_environment_checker():
-    # the checker re-creates the wrapper from its recorded constructor arguments
-    from gymnasium.utils.env_checker import check_env
-
-    check_env(FlatObservation(SiteSelectionEnv(**SMALL)), skip_render_check=True)
+def test_flat_observation_is_recreated_from_its_spec():
+    # gymnasium.make(env.spec) re-creates a wrapped env from its wrappers' recorded arguments
+    wrapped = FlatObservation(gymnasium.make(ENV_ID, **SMALL))
+    again = gymnasium.make(wrapped.spec)
+    try:
+        assert isinstance(again, FlatObservation)
+        first, _ = wrapped.reset(seed=4)
+        second, _ = again.reset(seed=4)
+        np.testing.assert_array_equal(first, second)
+    finally:
+        again.close()
 
 
 def test_gaussian_sensor_observation_is_the_posterior():

@@ -170,6 +170,39 @@ def test_summarize_counts_an_episode_once_and_keeps_regimes_apart(tmp_path: Path
     assert by_study["n"].tolist() == [6, 6, 6, 6, 3]
 
 
+def test_summarize_keeps_apart_what_the_rows_do_not_name() -> None:
+    runs = [
+        touchdown.compare(["mean"], grids=5, params=Params(**TINY, sigma_noise=s)).rows
+        for s in (1.0, 2.0)
+    ]
+    # rows without a terrain column (concatenated by hand) are the default terrain
+    bare = pd.concat([r.drop(columns=["terrain"]) for r in runs], ignore_index=True)
+    assert touchdown.summarize(bare)["n"].tolist() == [5, 5]
+    # the same worlds under a parameter the rows do not record (c_move): both runs kept
+    wide = touchdown.compare(["mean"], grids=5, params=Params(**TINY, sigma_noise=1.0, c_move=0.3))
+    assert not np.array_equal(wide.rows["landing_value"], runs[0]["landing_value"])
+    assert touchdown.summarize(pd.concat([runs[0], wide.rows]))["n"].tolist() == [10]
+    # tuning rows are not pooled with evaluation rows
+    tuning = runs[0].assign(role="tuning", seed=1)
+    table = touchdown.summarize(pd.concat([runs[0], tuning]))
+    assert table["role"].tolist() == ["eval", "tuning"] and table["n"].tolist() == [5, 5]
+
+
+def test_a_users_policy_is_told_apart_by_its_key_alone() -> None:
+    from touchdown.policies import POLICY_BUILDERS, distinct_policies
+
+    touchdown.register_policy("td-test-mine", lambda spec, params, terrain: None)
+    try:
+        # its own default iterations are not touchdown's 700: the two are two policies
+        distinct_policies(
+            [PolicySpec.parse(p) for p in ("td-test-mine", "td-test-mine:iterations=700")]
+        )
+        with pytest.raises(touchdown.TouchdownError, match="listed twice"):
+            distinct_policies([PolicySpec.parse("td-test-mine")] * 2)
+    finally:
+        POLICY_BUILDERS.pop("td-test-mine", None)
+
+
 @pytest.mark.slow
 def test_paper_large_tiny_end_to_end(tmp_path: Path) -> None:
     """``paper-large`` scaled down to 2 heuristic grids and 1 MCTS grid, run and reported."""

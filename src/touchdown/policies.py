@@ -380,11 +380,12 @@ def distinct_policies(specs: Sequence[PolicySpec], params: Params | None = None)
     Two specs are one policy when every setting is the same once the omitted ones take their
     defaults (the problem's ``alpha``, ``beta`` and ``lambda_explore``, the MCTS settings of
     model §6): ``cvar``, ``cvar:alpha=0.8`` and ``cvar:alpha=0.80`` are one policy under the
-    default α = 0.8.
+    default α = 0.8. A policy registered by a user is compared by its key alone.
     """
     seen: dict[tuple[object, ...], str] = {}
     for spec in specs:
-        settled = _settled(spec, params or Params())
+        # a user's policy has defaults of its own, which touchdown does not know
+        settled = (spec.key,) if _is_custom(spec) else _settled(spec, params or Params())
         if settled in seen:
             same = "" if seen[settled] == spec.key else f" (as {seen[settled]!r})"
             raise TouchdownError(f"policy {spec.key!r} is listed twice{same}")

@@ -41,6 +41,7 @@ Rows written before a column existed get its default: ``sensor = "designed"``,
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,8 +63,9 @@ from touchdown.sweep import episode_rows, summary_table
 DEFAULTS = {"sensor": "designed", "terrain": "smooth"}
 #: The columns that name one episode's world: the same values mean the same grid and noise.
 WORLD = ("seed", "k", "sigma_noise", "sensor", "terrain", "grid")
-#: The regime columns a default summary groups by when the rows hold more than one value.
-REGIME = ("sensor", "terrain", "k", "sigma_noise")
+#: The columns a default summary groups by when the rows hold more than one value: the role
+#: (tuning grids apart from evaluation grids) and the regime.
+REGIME = ("role", "sensor", "terrain", "k", "sigma_noise")
 #: The per-decision list column, left out unless asked for (it is most of a row's bytes).
 DECISION_TIMES = "step_ms"
 
@@ -119,9 +121,27 @@ def load_results(
             frames.append(pq.read_table(shard, columns=wanted, filters=filters).to_pandas())
         except Exception as exc:  # pyarrow raises several types for a damaged file
             raise TouchdownError(f"cannot read shard {shard} ({exc})") from None
-    frame = with_defaults(pd.concat(frames, ignore_index=True))
+    frame = _labelled(with_defaults(pd.concat(frames, ignore_index=True)), Path(out))
     order = [c for c in ("study", "k", "sigma_noise", "grid", "policy_order") if c in frame]
     return frame.sort_values(order, kind="stable").reset_index(drop=True)
+
+
+def _labelled(frame: pd.DataFrame, out: Path) -> pd.DataFrame:
+    """``frame`` with the ``terrain`` of each study whose manifest entry has
+    ``terrain_params`` as its :func:`~touchdown.terrain.terrain_label` (shards written before
+    rows carried the parameters say the bare generator name).
+    """
+    from touchdown.terrain import terrain_label
+
+    path = out / "experiment.json"
+    if "study" not in frame or "terrain" not in frame or not path.is_file():
+        return frame
+    for study in json.loads(path.read_text()).get("studies", []):
+        options = study.get("terrain_params") or {}
+        if options:
+            mine = frame["study"] == study["name"]
+            frame.loc[mine, "terrain"] = terrain_label(study["terrain"], options.items())
+    return frame
 
 
 @overload
@@ -157,8 +177,10 @@ def summarize(
     Each group counts an episode once: rows of one policy on one world (:data:`WORLD`) that
     several studies hold (a study that reuses another's episodes, the calibration copy of a
     study's grids) are one episode, unless ``by`` tells the studies apart. Without ``by``,
-    the groups are the policies within each regime column of :data:`REGIME` that takes more
-    than one value in ``rows``, so regimes and sensors are never pooled unasked.
+    the groups are the policies within each column of :data:`REGIME` (role and regime) that
+    takes more than one value in ``rows``, so regimes, sensors and tuning grids are never
+    pooled unasked. On physical terrains σ_noise is each grid's own, not a regime
+    (:func:`physical_regimes`).
 
     Given an array of landing values instead of rows, the :class:`~touchdown.Summary` of
     those values (:func:`touchdown.metrics.summarize`).
@@ -167,8 +189,10 @@ def summarize(
         return summarize_values(rows, beta, n_boot=n_boot, seed=seed)
     if rows.empty:
         raise TouchdownError("no rows to summarize")
+    rows = with_defaults(rows)
+    if by is None or "sigma_noise" in by:
+        rows = physical_regimes(rows)
     if by is None:
-        rows = regimes(rows)
         by = [c for c in REGIME if c in rows and rows[c].nunique(dropna=False) > 1]
         by.append("policy")
     missing = [c for c in (*by, "landing_value") if c not in rows]
@@ -189,27 +213,30 @@ def summarize(
     return pd.DataFrame(out)
 
 
-def regimes(rows: pd.DataFrame) -> pd.DataFrame:
+def physical_regimes(rows: pd.DataFrame) -> pd.DataFrame:
     """``rows`` with ``sigma_noise`` left empty (NaN) on physical terrains: a DEM terrain sets
     σ_noise per grid from its refinement, so there its regime is k alone.
     """
     if "sigma_noise" not in rows or "terrain" not in rows:
         return rows
-    smooth = rows["terrain"] == "smooth"
+    smooth = rows["terrain"].fillna("smooth") == "smooth"
     if smooth.all():
         return rows
     return rows.assign(sigma_noise=rows["sigma_noise"].where(smooth))
 
 
 def once_per_world(rows: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
-    """``rows`` with one row per (``by`` group, world, policy): the first stored.
+    """``rows`` with one row per (``by`` group, world, policy) and episode: the first stored.
 
+    Only copies of one episode merge (the same landing cell and value too), so rows of two
+    runs that differ in a parameter the rows do not record (θ, c_move, …) are all kept.
     Rows without the world columns (:data:`WORLD`) are returned as they are.
     """
     world = [c for c in WORLD if c in rows]
     if "grid" not in world or "policy" not in rows:
         return rows
-    keys = list(dict.fromkeys([*by, *world, "policy"]))
+    episode = [c for c in ("landing_value", "landing_i", "landing_j") if c in rows]
+    keys = list(dict.fromkeys([*by, *world, "policy", *episode]))
     return rows.drop_duplicates(keys, keep="first")
 
 
@@ -239,7 +266,7 @@ def paired_table(
     out = []
     if "sigma_noise" in group_cols and "terrain" in rows:
         # a physical terrain sets σ_noise per grid: its regime is k alone (σ_noise shown NaN)
-        rows = regimes(rows)
+        rows = physical_regimes(rows)
         world = [c for c in world if c != "sigma_noise"]
     groups = rows.groupby(group_cols, sort=False, dropna=False) if group_cols else [((), rows)]
     for keys, group in groups:

@@ -17,7 +17,13 @@ from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
 from touchdown.policies import PolicySpec
 from touchdown.simulate import run_episode, step_ms
-from touchdown.terrain import GENERATOR_READS, Terrain, make_terrain, terrain_generators
+from touchdown.terrain import (
+    GENERATOR_READS,
+    Terrain,
+    make_terrain,
+    terrain_generators,
+    terrain_label,
+)
 
 #: Columns of the per-episode table, in order.
 EPISODE_COLUMNS: tuple[str, ...] = (
@@ -78,7 +84,8 @@ def episode_rows(
     by the batched engine as ``run_episode(..., observe=tally)`` counts them).
 
     ``terrain`` names the whole-terrain generator (``smooth``, model §2's default, is drawn
-    exactly as before). A generator whose terrains carry their own ``sigma_noise``
+    exactly as before); the rows' ``terrain`` is :func:`touchdown.terrain.terrain_label` of it
+    and ``terrain_options``. A generator whose terrains carry their own ``sigma_noise``
     (``lunar``: the refinement's std) sets σ_noise per grid, so each such grid is its own
     block, with its own engine plan; the row records the σ_noise used.
     """
@@ -86,11 +93,12 @@ def episode_rows(
     batched = BATCHED_BY_DEFAULT if batched is None else batched
     rows_of: dict[tuple[int, int], dict[str, Any]] = {}
     if terrain != "smooth" or terrain_options:
+        label = terrain_label(terrain, (terrain_options or {}).items())
         for n, grid in enumerate(grids):
             land = drawn_terrain(params, seed, grid, terrain, terrain_options or {})
             run_params = land.params_for(params)
             plans = _plans(specs, run_params, batched)
-            _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, terrain)
+            _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, label)
         return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
     plans = _plans(specs, params, batched and bool(grids))
     chunk = _chunk_size(params)

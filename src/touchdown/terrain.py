@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import numbers
 import os
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -70,6 +71,32 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
         if name not in TERRAIN_GENERATORS:
             importlib.import_module(module)
     return TERRAIN_GENERATORS
+
+
+def terrain_label(name: str, options: Iterable[tuple[str, Any]] = ()) -> str:
+    """The ``terrain`` column of episode rows: a whole-terrain generator's name, followed by
+    its options when it has some (``lunar(rock_abundance=0.05)``), so that rows of one
+    generator under other options are never taken for the same world.
+    :func:`parse_terrain_label` reads it back.
+    """
+    given = sorted(options)
+    if not given:
+        return name
+    return f"{name}({', '.join(f'{key}={value!r}' for key, value in given)})"
+
+
+def parse_terrain_label(label: str) -> tuple[str, dict[str, Any]]:
+    """The generator name and options of a :func:`terrain_label`."""
+    name, paren, rest = label.partition("(")
+    if not paren:
+        return label, {}
+    try:
+        call = ast.parse(f"f({rest}", mode="eval").body
+        if not isinstance(call, ast.Call) or call.args:
+            raise ValueError(label)
+        return name, {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords if kw.arg}
+    except (SyntaxError, ValueError):
+        raise TouchdownError(f"not a terrain label: {label!r}") from None
 
 
 def generator_named(kind: str, name: str) -> Callable[..., Any]:

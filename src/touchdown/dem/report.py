@@ -29,7 +29,7 @@ from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import summarize  # noqa: E402
 from touchdown.params import Params  # noqa: E402
 from touchdown.policies import PolicySpec  # noqa: E402
-from touchdown.terrain import make_terrain  # noqa: E402
+from touchdown.terrain import make_terrain, parse_terrain_label  # noqa: E402
 
 #: Lags (cells) of the refinement's autocorrelation.
 LAGS = (1, 2, 3, 4, 5)
@@ -49,17 +49,14 @@ def autocorrelation(field: np.ndarray, lags: tuple[int, ...] = LAGS) -> np.ndarr
     return np.array(out)
 
 
-#: The generator and parameters behind each ``terrain`` label of the rows.
-Terrains = Mapping[str, tuple[str, Mapping[str, Any]]]
-
-
 def refinement_statistics(
-    episodes: pd.DataFrame, params: Params, terrains: Terrains | None = None
+    episodes: pd.DataFrame, params: Params, terrain_params: Mapping[str, Any] | None = None
 ) -> tuple[pd.DataFrame, np.ndarray]:
     """Regenerate the rows' physical terrains and measure their refinement.
 
-    ``terrains`` maps a row's ``terrain`` label to its generator and parameters (a study's
-    ``terrain`` and ``terrain_params``); a label not in it is a generator without parameters.
+    Each row's ``terrain`` label names its generator and parameters
+    (:func:`touchdown.terrain.parse_terrain_label`); ``terrain_params`` are the parameters of
+    rows labelled by the bare generator name (rows stored before labels carried them).
 
     Returns:
         One row per terrain (seed, grid, std, skewness, excess kurtosis, KS distance to the
@@ -71,7 +68,8 @@ def refinement_statistics(
     pooled = []
     keys = episodes[["terrain", "seed", "grid"]].drop_duplicates().sort_values(["seed", "grid"])
     for (name, seed), group in keys.groupby(["terrain", "seed"], sort=True):
-        generator, options = (terrains or {}).get(str(name), (str(name), {}))
+        generator, options = parse_terrain_label(str(name))
+        options = options or dict(terrain_params or {})
         for grid in group["grid"].to_numpy()[:MAX_TERRAINS]:
             land = make_terrain(params, int(seed), int(grid), generator=generator, **options)
             r = land.refinement
@@ -94,8 +92,12 @@ def refinement_statistics(
 
 
 def physical_table(episodes: pd.DataFrame, beta: float) -> pd.DataFrame:
-    """Per (k, sensor, policy): grids, mean σ_noise used, and the §7 mean, P1, CE."""
+    """Per (k, sensor, policy): grids, mean σ_noise used, and the §7 mean, P1, CE; per
+    terrain too when the rows hold more than one (a generator under other parameters).
+    """
     by = ["k", "sensor", "policy"] if "sensor" in episodes else ["k", "policy"]
+    if "terrain" in episodes and episodes["terrain"].nunique() > 1:
+        by.insert(0, "terrain")
     out = []
     for keys, group in episodes.groupby(by, sort=False):
         row = dict(zip(by, keys if isinstance(keys, tuple) else (keys,), strict=True))
@@ -138,7 +140,8 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
     """Mean, P1 and CE per policy, one panel per (k, sensor) on a shared scale, two panels
     per row; below them the refinement's histogram and autocorrelation.
     """
-    groups = list(table.groupby([c for c in ("k", "sensor") if c in table], sort=False))
+    names = [c for c in ("terrain", "k", "sensor") if c in table]
+    groups = list(table.groupby(names, sort=False))
     ncols = 2
     nrows = (len(groups) + ncols - 1) // ncols + 1
     fig, axes = plt.subplots(
@@ -158,7 +161,6 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
             ax.bar(x + offset, group[metric], width=0.26, label=metric, color=colour)
         ax.set_xticks(x, group["label"], rotation=45, ha="right", fontsize=8)
         keys = keys if isinstance(keys, tuple) else (keys,)
-        names = ("k", "sensor")
         ax.set_title(
             "lunar terrain: "
             + ", ".join(
@@ -205,7 +207,7 @@ def physical_product(
     episodes: pd.DataFrame,
     out_dir: str | Path,
     params: Params,
-    terrains: Terrains | None = None,
+    terrain_params: Mapping[str, Any] | None = None,
 ) -> str:
     """The tables, figure and refinement statistics of product (h) from stored rows (module
     docstring); its claims are :mod:`touchdown.experiments.report.physical`'s.
@@ -214,7 +216,7 @@ def physical_product(
         episodes: Episode rows; those with ``terrain`` other than ``smooth`` are used.
         out_dir: Where ``tables/`` and ``figures/`` are written.
         params: The experiment's parameters (grid size, β) to regenerate terrains with.
-        terrains: The generator and parameters behind each ``terrain`` label of the rows
+        terrain_params: The parameters of rows labelled by a bare generator name
             (:func:`refinement_statistics`).
 
     Returns:
@@ -228,7 +230,7 @@ def physical_product(
     if rows.empty:
         return "## (h) Physical terrain\n\nNo physical-terrain rows were run.\n"
     table = physical_table(rows, params.beta)
-    refinement, pooled = refinement_statistics(rows, params, terrains)
+    refinement, pooled = refinement_statistics(rows, params, terrain_params)
     acf = refinement[[f"acf_{lag}" for lag in LAGS]].mean()
     white = 2.0 / np.sqrt(2 * params.rows * params.cols)
     summary = pd.DataFrame(

@@ -26,7 +26,6 @@ policy name.
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -208,17 +207,6 @@ def _int(value: Any, where: str, key: str, minimum: int) -> int:
     if value < minimum:
         raise TouchdownError(f"{where}: {key} must be >= {minimum}, got {value}")
     return value
-
-
-def terrain_label(name: str, options: Iterable[tuple[str, Any]] = ()) -> str:
-    """The ``terrain`` column of a study's rows: its generator's name, followed by its
-    ``terrain_params`` when it has some (``lunar(rock_abundance=0.05)``), so that rows of the
-    same generator under other parameters are never taken for the same world.
-    """
-    given = sorted(options)
-    if not given:
-        return name
-    return f"{name}({', '.join(f'{key}={value!r}' for key, value in given)})"
 
 
 def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any], ...]]:

@@ -22,7 +22,7 @@ import pandas as pd
 
 from touchdown import plugins
 from touchdown.errors import TouchdownError
-from touchdown.experiments.config import Experiment, terrain_label
+from touchdown.experiments.config import Experiment
 from touchdown.experiments.reuse import plan_reuse, reused_rows
 from touchdown.files import atomic_write
 from touchdown.params import Params
@@ -128,7 +128,6 @@ def run_task(task: Task) -> pd.DataFrame:
         frame.insert(0, "study", task.study)
         frame.insert(1, "role", task.role)
         frame.insert(2, "seed", task.seed)
-        frame["terrain"] = terrain_label(task.terrain, task.terrain_params)
         frame["policy_order"] = frame["policy"].map(order)
         frames.append(frame)
     if not reused:

@@ -14,7 +14,6 @@ from typing import Any
 
 import pandas as pd
 
-from touchdown.experiments.config import terrain_label
 from touchdown.experiments.report.base import Report, Rows
 from touchdown.experiments.report.claims import (
     ClaimResult,
@@ -40,17 +39,6 @@ def _params(manifest: dict[str, Any]) -> Params:
     return Params(**raw)
 
 
-def _terrains(manifest: dict[str, Any]) -> dict[str, tuple[str, dict[str, Any]]]:
-    """The generator and parameters behind each physical ``terrain`` label of the rows."""
-    out = {}
-    for study in manifest.get("studies", []):
-        name = study.get("terrain", "smooth")
-        if name != "smooth":
-            options = dict(study.get("terrain_params", {}))
-            out[terrain_label(name, options.items())] = (name, options)
-    return out
-
-
 def _paired(
     frame: pd.DataFrame,
     claim: str,
@@ -71,8 +59,9 @@ def _paired(
 def physical_claims(lunar: pd.DataFrame, beta: float) -> list[ClaimResult]:
     """The paper's claims and the sensing question on physical terrain, per (sensor, k)."""
     out: list[ClaimResult] = []
-    for (sensor, k), frame in lunar.groupby(["sensor", "k"], sort=True):
-        tag = f"[lunar, {sensor}, k = {k:g}]"
+    several = lunar["terrain"].nunique() > 1  # a generator under other parameters too
+    for (terrain, sensor, k), frame in lunar.groupby(["terrain", "sensor", "k"], sort=True):
+        tag = f"[{terrain if several else 'lunar'}, {sensor}, k = {k:g}]"
         for policy in RISK_AVERSE:
             out.append(
                 _paired(
@@ -126,6 +115,6 @@ def physical_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         return None
     from touchdown.dem.report import physical_product as section
 
-    text = section(lunar, report.out, _params(rows.manifest), _terrains(rows.manifest))
+    text = section(lunar, report.out, _params(rows.manifest))
     report.add(text)
     return physical_claims(lunar, rows.beta)

@@ -327,6 +327,34 @@ def test_a_generator_that_does_not_say_what_it_reads_is_drawn_every_time(monkeyp
         terrain.register_generator("flat", reads=("rows", "altitude"))
 
 
+def test_a_users_generator_refuses_an_option_it_does_not_take(monkeypatch):
+    from touchdown import terrain
+
+    def pits(rng, params, n_pits=1, depth=2.0):
+        return Terrain(prior=np.zeros(params.shape), refinement=rng.normal(size=params.shape))
+
+    monkeypatch.setitem(terrain.TERRAIN_GENERATORS, "pits", pits)
+    assert make_terrain(SMALL, 0, 0, generator="pits", n_pits=2).shape == SMALL.shape
+    with pytest.raises(TouchdownError, match="takes no option 'n_pit' \\(did you mean 'n_pits'"):
+        make_terrain(SMALL, 0, 0, generator="pits", n_pit=2)
+    from touchdown.env import SiteSelectionEnv
+
+    env = SiteSelectionEnv(generator="pits", terrain_params={"n_pits": 3}, **SMALL.to_dict())
+    env.reset(seed=5)
+    want = make_terrain(SMALL, 5, 0, generator="pits", n_pits=3)
+    np.testing.assert_array_equal(env.terrain.refinement, want.refinement)
+    with pytest.raises(TouchdownError, match="takes no option 'n_pit'"):
+        SiteSelectionEnv(generator="pits", terrain_params={"n_pit": 3})
+    with pytest.raises(TouchdownError, match="give generator"):
+        SiteSelectionEnv(terrain_params={"n_pits": 3})
+    with pytest.raises(TouchdownError, match="unknown parameter 'rocks'"):
+        SiteSelectionEnv(generator="lunar", terrain_params={"rocks": 1})
+    study = {"name": "s", "grids": 2, "k": [4], "terrain": "pits", "policies": ["mean"],
+             "terrain_params": {"n_pit": 2}}  # fmt: skip
+    with pytest.raises(TouchdownError, match="study 's'.*terrain_params: terrain 'pits' takes no"):
+        parse_experiment({"name": "x", "study": [study]}, "t")
+
+
 def test_kept_terrains_stay_under_their_byte_limit():
     from touchdown.sweep import _KeptTerrains
 
@@ -355,7 +383,7 @@ def test_study_terrain_and_its_parameters():
         parse_experiment(bad, "t")
     with pytest.raises(TouchdownError, match="unknown terrain 'moon'"):
         parse_experiment({"name": "x", "study": [{**base["study"][0], "terrain": "moon"}]}, "t")
-    with pytest.raises(TouchdownError, match="sets sigma_noise"):
+    with pytest.raises(TouchdownError, match="runs one σ_noise per grid"):
         parse_experiment({"name": "x", "study": [{**base["study"][0], "sigma_noise": 2}]}, "t")
 
 

@@ -52,7 +52,7 @@ from touchdown.policies import PolicySpec, applies_under, build_policy
 from touchdown.registration import ENV_ID, register_env
 from touchdown.sensing import Belief, sense, touchdown
 from touchdown.simulate import landing_value
-from touchdown.terrain import Terrain, generator_named, make_terrain
+from touchdown.terrain import Terrain, check_generator_options, generator_named, make_terrain
 
 Observation = dict[str, Any]
 #: ``seed`` / ``grid`` in an info when the terrain was given to reset() and does not say.
@@ -66,7 +66,8 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
     k=4.0``), plus ``prior`` and ``refinement``, the names of the registered terrain
     generators (§2) used when no terrain is given to :meth:`reset`, or ``generator``, a
     whole-terrain generator (``"lunar"``: DEM terrains, σ_noise from each terrain unless
-    given) used instead of them.
+    given) used instead of them, with ``terrain_params`` its options (a dict, as a study's
+    ``[study.terrain_params]``).
 
     Spaces:
         action: ``Discrete(5)`` in the action order of §1: up, down, left, right, none (§1).
@@ -91,6 +92,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         prior: str = "smooth",
         refinement: str = "gaussian",
         generator: str | None = None,
+        terrain_params: dict[str, Any] | None = None,
         **params: Any,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -104,7 +106,13 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self._explicit = frozenset(params)
         # unknown generators refused when the environment is made, not at the first reset
         if generator is not None:
-            generator_named("terrain", generator)
+            check_generator_options(generator, terrain_params or {})
+            if generator == "lunar":
+                from touchdown.dem.lunar import LunarParams
+
+                LunarParams.from_options(terrain_params or {}, where="terrain_params")
+        elif terrain_params:
+            raise TouchdownError("terrain_params are the options of a generator: give generator")
         generator_named("prior", prior)
         generator_named("refinement", refinement)
         self.render_mode = render_mode
@@ -112,6 +120,8 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self.refinement = refinement
         #: Whole-terrain generator (e.g. ``"lunar"``) used instead of prior + refinement.
         self.generator = generator
+        #: The whole-terrain generator's options.
+        self.terrain_params = dict(terrain_params or {})
         rows, cols = self.params.shape
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict(
@@ -173,6 +183,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
                 self.prior,
                 self.refinement,
                 generator=self.generator,
+                **self.terrain_params,
             )
             self.grid = self._grid
             self._grid += 1

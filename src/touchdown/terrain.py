@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import inspect
 import numbers
 import os
 import zipfile
@@ -16,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from touchdown.errors import TouchdownError
+from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.files import atomic_write
 from touchdown.params import Params
 
@@ -71,6 +72,27 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
         if name not in TERRAIN_GENERATORS:
             importlib.import_module(module)
     return TERRAIN_GENERATORS
+
+
+def check_generator_options(name: str, options: Iterable[str]) -> None:
+    """Refuse, in one line, an option the whole-terrain generator ``name`` does not take (by
+    its signature ``fn(rng, params, ...)``; one with ``**options`` checks its own).
+    """
+    fn = generator_named("terrain", name)
+    takes = inspect.signature(fn).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in takes.values()):
+        return
+    known = [
+        key
+        for n, (key, p) in enumerate(takes.items())
+        if n >= 2 and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    ]
+    for key in options:
+        if key not in known:
+            raise TouchdownError(
+                f"terrain {name!r} takes no option {key!r}{did_you_mean(key, known)} "
+                f"(its options: {', '.join(known) or 'none'})"
+            )
 
 
 def terrain_label(name: str, options: Iterable[tuple[str, Any]] = ()) -> str:
@@ -359,6 +381,7 @@ def make_terrain(
     """
     if generator is not None:
         whole = generator_named("terrain", generator)
+        check_generator_options(generator, options)
         drawn = whole(grid_rng(seed, grid), params, **options)
         return dataclasses.replace(drawn, seed=seed, grid=grid)
     if options:

@@ -229,13 +229,20 @@ def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any
     for key in ("sigma_noise", "regimes"):
         if key in raw:
             raise TouchdownError(
-                f"{where}: terrain {name!r} sets sigma_noise from each terrain's refinement; "
-                f"drop {key} from the study"
+                f"{where}: a study of the whole-terrain generator {name!r} runs one σ_noise per "
+                f"grid (the terrain's own, else [params] sigma_noise); drop {key} from the study"
             )
     if name == "lunar":
         from touchdown.dem.lunar import LunarParams
 
         LunarParams.from_options(options, where=f"{where}: terrain_params")
+    else:
+        from touchdown.terrain import check_generator_options
+
+        try:
+            check_generator_options(name, options)
+        except TouchdownError as exc:
+            raise TouchdownError(f"{where}: terrain_params: {exc}") from None
     return name, tuple(sorted(options.items()))
 
 

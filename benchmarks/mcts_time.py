@@ -61,23 +61,24 @@ t = make_terrain(p, 0, 0)
 b = Belief.initial(t, p)
 out = []
 for v in ("oracle", "blackbox"):
-    pol = MCTSPolicy(v, p, t, MCTSSettings(iterations=700))
+    s = time.perf_counter(); pol = MCTSPolicy(v, p, t, MCTSSettings(iterations=700))
+    build = time.perf_counter() - s  # the compiled kernels are loaded (or compiled) here
     s = time.perf_counter(); pol.act(b, p.start_cell, p.z0); first = time.perf_counter() - s
     s = time.perf_counter(); pol.act(b, p.start_cell, p.z0); second = time.perf_counter() - s
-    out.append(f"{v}:{first}:{second}")
+    out.append(f"{v}:{build}:{first}:{second}")
 print(f"import:{t1 - t0}", *out)
 """
 
 
-def _fresh_python(cache_dir: str) -> dict[str, tuple[float, float]]:
+def _fresh_python(cache_dir: str) -> dict[str, tuple[float, ...]]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     out = subprocess.run(
         [sys.executable, "-c", _JIT_SNIPPET], env=env, capture_output=True, text=True, check=True
     ).stdout.split()
-    parsed: dict[str, tuple[float, float]] = {}
+    parsed: dict[str, tuple[float, ...]] = {}
     for item in out:
         name, *vals = item.split(":")
-        parsed[name] = (float(vals[0]), float(vals[1]) if len(vals) > 1 else 0.0)
+        parsed[name] = tuple(float(v) for v in vals)
     return parsed
 
 
@@ -95,15 +96,24 @@ def _cli_seconds(cache_dir: str, terrain_file: str) -> float:
 
 
 def jit_and_cli() -> None:
-    print("\n## JIT compile (first decision in a fresh process) and CLI first-call latency")
+    print(
+        "\n## JIT compile or cache load (at policy construction, model §7: decision times "
+        "exclude it) and CLI first-call latency"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         cache = os.path.join(tmp, "numba-cache")
         cold = _fresh_python(cache)  # empty cache: compiles and writes the cache
         warm = _fresh_python(cache)  # same cache: loads the compiled code
         print(f"{'':<34}{'cold cache s':>14}{'warm cache s':>14}")
         for v in ("oracle", "blackbox"):
-            print(f"{'first mcts-' + v + ' decision':<34}{cold[v][0]:>14.3f}{warm[v][0]:>14.3f}")
-            print(f"{'second mcts-' + v + ' decision':<34}{cold[v][1]:>14.4f}{warm[v][1]:>14.4f}")
+            rows = (
+                ("building mcts-", 0, ".3f"),
+                ("first mcts-", 1, ".4f"),
+                ("second mcts-", 2, ".4f"),
+            )
+            for what, n, fmt in rows:
+                name = what + v + (" policy" if n == 0 else " decision")
+                print(f"{name:<34}{cold[v][n]:>14{fmt}}{warm[v][n]:>14{fmt}}")
         terrain_file = os.path.join(tmp, "t.npz")
         save_terrain(make_terrain(Params(), 1, 0), terrain_file)
         cli_cache = os.path.join(tmp, "cli-cache")

@@ -192,9 +192,13 @@ def test_import_brings_a_users_score_to_the_command_line_and_to_dask_workers(
         assert main(["--import", "no_such_module_here", *run, "--out", "x"]) == 2
         err = capsys.readouterr().err
         assert "cannot import module 'no_such_module_here' given to --import" in err
-        # a worker that imported another version of the module refuses the run's tasks
-        with pytest.raises(TouchdownError, match="another version of module 'td_plugin_lcb'"):
-            plugins.load_plugins(["td_plugin_lcb"], {"td_plugin_lcb": "0" * 64})
+        # a worker that imported another version of the module refuses the run's tasks,
+        # and says which worker it is
+        from touchdown.experiments.runner import _run_in_worker, plan_tasks
+
+        task = plan_tasks(parse_experiment(SMALL, "small"))[0]
+        with pytest.raises(TouchdownError, match=r"^worker on .* another version of module"):
+            _run_in_worker(task, {"td_plugin_lcb": "0" * 64})
         # the module changed (a new command imports it afresh): its stored rows are another
         # code's, so a resume into them is refused
         (tmp_path / "td_plugin_lcb.py").write_text(

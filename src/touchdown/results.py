@@ -387,8 +387,12 @@ def format_paired(table: pd.DataFrame) -> str:
 
 
 def _text(value: object) -> str:
-    """A regime value as a table shows it: ``2`` for 2.0, ``0.5``, ``gaussian``."""
-    return f"{value:g}" if isinstance(value, float) else str(value)
+    """A regime value as a table shows it: ``2`` for 2.0, ``0.5``, ``gaussian``, ``-`` for
+    none (σ_noise on a physical terrain, set per grid).
+    """
+    if isinstance(value, float):
+        return "-" if value != value else f"{value:g}"
+    return str(value)
 
 
 def decision_times(rows: pd.DataFrame) -> np.ndarray:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -148,7 +149,12 @@ def _run_in_worker(task: Task, modules: dict[str, str]) -> pd.DataFrame:
     """:func:`run_task` in a worker process, once the user's modules (name: source digest,
     :func:`touchdown.plugins.loaded`) are imported there, each the run's version.
     """
-    plugins.load_plugins(modules, modules)
+    try:
+        plugins.load_plugins(modules, modules)
+    except TouchdownError as exc:  # say where: a Dask worker may be another machine
+        raise TouchdownError(
+            f"worker on {socket.gethostname()} (pid {os.getpid()}): {exc}"
+        ) from None
     return run_task(task)
 
 

@@ -335,6 +335,12 @@ def test_a_users_generator_refuses_an_option_it_does_not_take(monkeypatch):
 
     monkeypatch.setitem(terrain.TERRAIN_GENERATORS, "pits", pits)
     assert make_terrain(SMALL, 0, 0, generator="pits", n_pits=2).shape == SMALL.shape
+
+    def stars(*args, roughness=1.0):  # keyword-only options after *args are options too
+        return pits(*args)
+
+    monkeypatch.setitem(terrain.TERRAIN_GENERATORS, "stars", stars)
+    assert make_terrain(SMALL, 0, 0, generator="stars", roughness=2.0).shape == SMALL.shape
     with pytest.raises(TouchdownError, match="takes no option 'n_pit' \\(did you mean 'n_pits'"):
         make_terrain(SMALL, 0, 0, generator="pits", n_pit=2)
     from touchdown.env import SiteSelectionEnv
@@ -540,6 +546,21 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
     assert np.allclose(one["landing_value"], one["oracle_value"])
 
 
+def test_a_dem_in_a_local_metre_crs_is_read_and_a_finer_orbital_map_refused(tmp_path):
+    from touchdown.dem.geotiff import read_dem
+    from touchdown.dem.lunar import LunarParams
+
+    local = tmp_path / "local.tif"
+    with rasterio.open(
+        local, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
+        transform=from_origin(0, 40, 1.0, 1.0), crs='LOCAL_CS["site",UNIT["metre",1]]',
+    ) as dst:  # fmt: skip
+        dst.write(np.zeros((40, 40)), 1)
+    assert read_dem(local)[1] == 1.0
+    with pytest.raises(TouchdownError, match="orbital_gsd_m \\(0.1\\) must be at least pixel_m"):
+        LunarParams.from_options({"orbital_gsd_m": 0.1})
+
+
 def test_terrain_labels_read_back():
     from touchdown.sweep import episode_rows
     from touchdown.terrain import parse_terrain_label, terrain_label
@@ -547,8 +568,9 @@ def test_terrain_labels_read_back():
     for options in ({}, {"rock_abundance": 0.05}, {"hurst": 0.7, "cell_m": 4}):
         label = terrain_label("lunar", options.items())
         assert parse_terrain_label(label) == ("lunar", options)
-    with pytest.raises(TouchdownError, match="not a terrain label"):
-        parse_terrain_label("lunar(rock=")
+    for bad in ("lunar(rock=", "lunar(a=1)(b=2)", "lunar(**{'a': 1})", "lunar(1)"):
+        with pytest.raises(TouchdownError, match="not a terrain label"):
+            parse_terrain_label(bad)
     # the one sweep function labels its rows, as the experiment runner stores them
     params = Params(rows=8, cols=8, z0=8, z_upd=6)
     rows = episode_rows(params, [PolicySpec.parse("mean")], 0, [0], terrain="lunar",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -211,6 +212,12 @@ def test_import_brings_a_users_score_to_the_command_line_and_to_dask_workers(
         assert main(["--import", "td_plugin_lcb", *run, "--out", "with", "--resume"]) == 2
         err = capsys.readouterr().err
         assert "module 'td_plugin_lcb' given to --import changed since the stored shards" in err
+        # a resume that leaves the module out keeps its digest, so the check still holds after
+        stored = json.loads((tmp_path / "with" / "experiment.json").read_text())["imports"]
+        plugins.LOADED.clear()
+        assert main([*run, "--out", "with", "--resume"]) == 0
+        kept = json.loads((tmp_path / "with" / "experiment.json").read_text())["imports"]
+        assert kept == stored
     finally:
         SCORES.pop("lcb-two", None)
         sys.modules.pop("td_plugin_lcb", None)

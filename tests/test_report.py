@@ -178,10 +178,18 @@ def test_summarize_keeps_apart_what_the_rows_do_not_name() -> None:
     # rows without a terrain column (concatenated by hand) are the default terrain
     bare = pd.concat([r.drop(columns=["terrain"]) for r in runs], ignore_index=True)
     assert touchdown.summarize(bare)["n"].tolist() == [5, 5]
-    # the same worlds under a parameter the rows do not record (c_move): both runs kept
-    wide = touchdown.compare(["mean"], grids=5, params=Params(**TINY, sigma_noise=1.0, c_move=0.3))
-    assert not np.array_equal(wide.rows["landing_value"], runs[0]["landing_value"])
-    assert touchdown.summarize(pd.concat([runs[0], wide.rows]))["n"].tolist() == [10]
+    # the same worlds under a parameter the rows do not record (α): refused, not merged
+    one, other = (
+        touchdown.compare(["cvar"], grids=40, params=Params(**TINY, alpha=a)).rows
+        for a in (0.8, 0.3)
+    )
+    same = one["landing_value"].to_numpy() == other["landing_value"].to_numpy()
+    assert same.any() and not same.all()  # merging the equal ones would count the rest twice
+    with pytest.raises(touchdown.TouchdownError, match="two different episodes of policy 'cvar'"):
+        touchdown.summarize(pd.concat([one, other]))
+    told = touchdown.summarize(pd.concat([one.assign(study="a"), other.assign(study="b")]),
+                               by=["study", "policy"])  # fmt: skip
+    assert told["n"].tolist() == [40, 40]
     # tuning rows are not pooled with evaluation rows
     tuning = runs[0].assign(role="tuning", seed=1)
     table = touchdown.summarize(pd.concat([runs[0], tuning]))

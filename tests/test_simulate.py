@@ -124,7 +124,9 @@ def test_a_policy_target_is_a_flat_index_or_a_cell():
     flat = run_episode(_Aims(2 * cols + 3), terrain, PARAMS)
     pair = run_episode(_Aims((2, 3)), terrain, PARAMS)
     assert flat.targets == pair.targets == ((2, 3),) * PARAMS.z0
-    for bad in ((2, 3, 4), (PARAMS.rows, 0), PARAMS.rows * cols, "corner", 2.0):
+    assert run_episode(_Aims(np.array(2 * cols + 3)), terrain, PARAMS).targets == flat.targets
+    assert run_episode(_Aims(np.array([2, 3])), terrain, PARAMS).targets == flat.targets
+    for bad in ((2, 3, 4), (PARAMS.rows, 0), PARAMS.rows * cols, "corner", 2.0, True, (True, 1)):
         with pytest.raises(TouchdownError, match="set last_target to"):
             run_episode(_Aims(bad), terrain, PARAMS)
 

@@ -2,7 +2,7 @@
 
 A policy is a small object built once per episode; ``act(belief, cell, z)`` returns the index
 of an action in :data:`touchdown.grid.ACTIONS` and leaves the chosen target (a row-major flat
-index, or ``None``) in ``last_target``.
+index, which the built-in planners use, an (i, j) pair, or ``None``) in ``last_target``.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ Array = NDArray[np.float64]
 class Policy(Protocol):
     """What the episode runner needs of a policy."""
 
-    last_target: int | None
+    last_target: int | None  # the runner also reads an (i, j) pair (a user's own policy)
 
     def act(self, belief: Belief, cell: tuple[int, int], z: int) -> int:
         """The action (index into ACTIONS) to take at ``cell`` and altitude ``z``."""

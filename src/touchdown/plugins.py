@@ -33,7 +33,7 @@ def source_digest(name: str) -> str:
 
 def loaded() -> dict[str, str]:
     """Each module imported so far with the digest of its source as imported, in order."""
-    return {name: DIGESTS[name] for name in LOADED}
+    return {name: DIGESTS.get(name, "") for name in LOADED}
 
 
 def load_plugins(names: Iterable[str], digests: Mapping[str, str] | None = None) -> None:
@@ -56,7 +56,7 @@ def load_plugins(names: Iterable[str], digests: Mapping[str, str] | None = None)
                 ) from None
             LOADED.append(name)
             DIGESTS[name] = source_digest(name)
-        if digests is not None and digests.get(name, DIGESTS[name]) != DIGESTS[name]:
+        if digests is not None and digests.get(name, "") != DIGESTS.get(name, ""):
             where = getattr(sys.modules.get(name), "__file__", None) or name
             raise TouchdownError(
                 f"a worker holds another version of module {name!r} given to --import "

@@ -226,18 +226,34 @@ def physical_regimes(rows: pd.DataFrame) -> pd.DataFrame:
 
 
 def once_per_world(rows: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
-    """``rows`` with one row per (``by`` group, world, policy) and episode: the first stored.
+    """``rows`` with one row per (``by`` group, world, policy): the first stored.
 
-    Only copies of one episode merge (the same landing cell and value too), so rows of two
-    runs that differ in a parameter the rows do not record (θ, c_move, …) are all kept.
-    Rows without the world columns (:data:`WORLD`) are returned as they are.
+    Rows of one policy on one world are copies of one episode (studies of one run that share
+    it). Two that landed differently come from runs under parameters the rows do not record
+    (θ, c_move, …): they are refused, not merged. Rows without the world columns
+    (:data:`WORLD`) are returned as they are.
+
+    Raises:
+        TouchdownError: Two rows of one (group, world, policy) differ in landing value.
+
     """
     world = [c for c in WORLD if c in rows]
     if "grid" not in world or "policy" not in rows:
         return rows
-    episode = [c for c in ("landing_value", "landing_i", "landing_j") if c in rows]
-    keys = list(dict.fromkeys([*by, *world, "policy", *episode]))
-    return rows.drop_duplicates(keys, keep="first")
+    keys = list(dict.fromkeys([*by, *world, "policy"]))
+    if "landing_value" not in rows:  # e.g. rows read for their decision times alone
+        return rows.drop_duplicates(keys, keep="first")
+    episodes = rows.drop_duplicates([*keys, "landing_value"], keep="first")
+    once = episodes.drop_duplicates(keys, keep="first")
+    if len(once) < len(episodes):
+        clash = episodes[episodes.duplicated(keys, keep=False)].iloc[0]
+        raise TouchdownError(
+            f"the rows hold two different episodes of policy {clash['policy']!r} on grid "
+            f"{clash['grid']} of one world ({', '.join(f'{c} {clash[c]}' for c in world)}): "
+            "they come from runs under other parameters; tell them apart with by=[...] "
+            "(e.g. 'study') or keep one run's rows"
+        )
+    return once
 
 
 def paired_table(

@@ -163,12 +163,17 @@ def _target_cell(target: Any, shape: tuple[int, int], name: str) -> tuple[int, i
     """A policy's ``last_target`` as a cell: a row-major flat index, an (i, j) pair or None."""
     if target is None:
         return None
-    if isinstance(target, int | np.integer) and 0 <= target < shape[0] * shape[1]:
+    if isinstance(target, np.ndarray) and target.ndim == 0:
+        target = target.item()
+    whole = (int, np.integer)
+    if isinstance(target, bool | np.bool_):
+        pass  # a flag is not a cell
+    elif isinstance(target, whole) and 0 <= target < shape[0] * shape[1]:
         return unravel(int(target), shape)
-    if (
+    elif (
         isinstance(target, tuple | list | np.ndarray)
         and len(target) == 2
-        and all(isinstance(x, int | np.integer) for x in target)
+        and all(isinstance(x, whole) and not isinstance(x, bool | np.bool_) for x in target)
         and 0 <= target[0] < shape[0]
         and 0 <= target[1] < shape[1]
     ):

@@ -79,14 +79,15 @@ def check_generator_options(name: str, options: Iterable[str]) -> None:
     its signature ``fn(rng, params, ...)``; one with ``**options`` checks its own).
     """
     fn = generator_named("terrain", name)
-    takes = inspect.signature(fn).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in takes.values()):
+    try:
+        takes = list(inspect.signature(fn).parameters.values())
+    except (TypeError, ValueError):  # no signature to read: the generator checks its own
         return
-    known = [
-        key
-        for n, (key, p) in enumerate(takes.items())
-        if n >= 2 and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-    ]
+    if any(p.kind is p.VAR_KEYWORD for p in takes):
+        return
+    positional = [p for p in takes if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    known = [p.name for p in positional[2:] if p.kind is p.POSITIONAL_OR_KEYWORD]
+    known += [p.name for p in takes if p.kind is p.KEYWORD_ONLY]
     for key in options:
         if key not in known:
             raise TouchdownError(
@@ -114,9 +115,11 @@ def parse_terrain_label(label: str) -> tuple[str, dict[str, Any]]:
         return label, {}
     try:
         call = ast.parse(f"f({rest}", mode="eval").body
-        if not isinstance(call, ast.Call) or call.args:
+        if not isinstance(call, ast.Call) or not isinstance(call.func, ast.Name) or call.args:
             raise ValueError(label)
-        return name, {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords if kw.arg}
+        if any(kw.arg is None for kw in call.keywords):
+            raise ValueError(label)
+        return name, {str(kw.arg): ast.literal_eval(kw.value) for kw in call.keywords}
     except (SyntaxError, ValueError):
         raise TouchdownError(f"not a terrain label: {label!r}") from None
 

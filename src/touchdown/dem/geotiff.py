@@ -37,7 +37,7 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
                 transform = src.transform
                 nodata = src.nodata
                 geographic = src.crs is not None and src.crs.is_geographic
-                units = None if src.crs is None or geographic else src.crs.linear_units
+                units = _linear_units(src.crs)
                 georeferenced = not transform.is_identity
                 band = src.read(1, masked=False).astype(np.float64)
     except RasterioIOError:
@@ -47,10 +47,10 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
             f"DEM file {path} is in geographic coordinates (degrees per pixel); reproject it "
             "to a projected CRS in metres"
         )
-    if georeferenced and units is not None and units.lower() not in ("metre", "meter", "m"):
+    if georeferenced and not geographic and units is not None and units[1] != 1.0:
         raise TouchdownError(
-            f"DEM file {path} is in a CRS whose unit is the {units}, not the metre; reproject "
-            "it to a projected CRS in metres (heights in metres too)"
+            f"DEM file {path} is in a CRS whose unit is the {units[0]}, not the metre; "
+            "reproject it to a projected CRS in metres (heights in metres too)"
         )
     if georeferenced:
         if pixel_size is not None:
@@ -80,6 +80,17 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
     if np.all(np.isnan(band)):
         raise TouchdownError(f"DEM file {path} holds no data (every pixel is no-data)")
     return band, pixel
+
+
+def _linear_units(crs: object) -> tuple[str, float] | None:
+    """(name, metres per unit) of a CRS's linear unit, or ``None`` when it does not say."""
+    if crs is None:
+        return None
+    try:
+        name, factor = crs.linear_units_factor  # type: ignore[attr-defined]
+    except Exception:  # a CRS without a linear unit (geographic, or one rasterio cannot read)
+        return None
+    return str(name), float(factor)
 
 
 def write_dem(path: str | os.PathLike[str], dem: Array, pixel: float) -> None:

@@ -113,6 +113,11 @@ class LunarParams:
             raise TouchdownError("lunar terrain: rock_d_max_m must exceed rock_d_min_m")
         if self.rock_abundance >= 1:
             raise TouchdownError("lunar terrain: rock_abundance must be < 1")
+        if self.orbital_gsd_m < self.pixel_m:
+            raise TouchdownError(
+                f"lunar terrain: orbital_gsd_m ({self.orbital_gsd_m:g}) must be at least "
+                f"pixel_m ({self.pixel_m:g}): the orbital map cannot be sharper than the DEM"
+            )
 
     @classmethod
     def from_options(cls, options: dict[str, Any], where: str = "lunar terrain") -> LunarParams:

@@ -327,6 +327,10 @@ def check_out(experiment: Experiment, out: str | Path, resume: bool) -> dict[str
     if resume and (out / "experiment.json").is_file():
         stored = json.loads((out / "experiment.json").read_text())
         _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
+        # the stored shards' modules stay recorded when a resume leaves one out
+        imports = {**stored.get("imports", {}), **manifest.get("imports", {})}
+        if imports:
+            manifest["imports"] = imports
     return manifest
 
 

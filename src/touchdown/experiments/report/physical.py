@@ -59,9 +59,8 @@ def _paired(
 def physical_claims(lunar: pd.DataFrame, beta: float) -> list[ClaimResult]:
     """The paper's claims and the sensing question on physical terrain, per (sensor, k)."""
     out: list[ClaimResult] = []
-    several = lunar["terrain"].nunique() > 1  # a generator under other parameters too
     for (terrain, sensor, k), frame in lunar.groupby(["terrain", "sensor", "k"], sort=True):
-        tag = f"[{terrain if several else 'lunar'}, {sensor}, k = {k:g}]"
+        tag = f"[{terrain}, {sensor}, k = {k:g}]"
         for policy in RISK_AVERSE:
             out.append(
                 _paired(

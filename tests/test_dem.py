@@ -138,8 +138,10 @@ def test_vectorised_assessment_equals_per_cell_least_squares(shape, pixel, cell,
     assert hazard.nodata.sum() >= 1 and np.array_equal(hazard.nodata, np.isnan(slope))
 
 
-def write_tif(path, dem, transform=None, nodata=None):
+def write_tif(path, dem, transform=None, nodata=None, crs=None):
     kwargs = {"transform": transform} if transform is not None else {}
+    if crs is not None:
+        kwargs["crs"] = crs
     with rasterio.open(
         path, "w", driver="GTiff", height=dem.shape[0], width=dem.shape[1], count=1,
         dtype="float64", nodata=nodata, **kwargs,
@@ -197,17 +199,9 @@ def bad_files(tmp_path):
     skew = tmp_path / "skew.tif"
     write_tif(skew, np.zeros((40, 40)), Affine(0.5, 0, 0, 0, -0.25, 10))
     degrees = tmp_path / "degrees.tif"
-    with rasterio.open(
-        degrees, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
-        transform=from_origin(10.0, 50.0, 1e-5, 1e-5), crs="EPSG:4326",
-    ) as dst:  # fmt: skip
-        dst.write(np.zeros((40, 40)), 1)
+    write_tif(degrees, np.zeros((40, 40)), from_origin(10.0, 50.0, 1e-5, 1e-5), crs="EPSG:4326")
     feet = tmp_path / "feet.tif"
-    with rasterio.open(
-        feet, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
-        transform=from_origin(1e6, 2e5, 0.5, 0.5), crs="EPSG:2263",
-    ) as dst:  # fmt: skip
-        dst.write(np.zeros((40, 40)), 1)
+    write_tif(feet, np.zeros((40, 40)), from_origin(1e6, 2e5, 0.5, 0.5), crs="EPSG:2263")
     empty = tmp_path / "empty.tif"
     write_tif(empty, np.full((40, 40), -1.0), from_origin(0, 20, 0.5, 0.5), nodata=-1.0)
     return {
@@ -551,11 +545,8 @@ def test_a_dem_in_a_local_metre_crs_is_read_and_a_finer_orbital_map_refused(tmp_
     from touchdown.dem.lunar import LunarParams
 
     local = tmp_path / "local.tif"
-    with rasterio.open(
-        local, "w", driver="GTiff", height=40, width=40, count=1, dtype="float64",
-        transform=from_origin(0, 40, 1.0, 1.0), crs='LOCAL_CS["site",UNIT["metre",1]]',
-    ) as dst:  # fmt: skip
-        dst.write(np.zeros((40, 40)), 1)
+    site = 'LOCAL_CS["site",UNIT["metre",1]]'
+    write_tif(local, np.zeros((40, 40)), from_origin(0, 40, 1.0, 1.0), crs=site)
     assert read_dem(local)[1] == 1.0
     with pytest.raises(TouchdownError, match="orbital_gsd_m \\(0.1\\) must be at least pixel_m"):
         LunarParams.from_options({"orbital_gsd_m": 0.1})

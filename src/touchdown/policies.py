@@ -393,23 +393,14 @@ def distinct_policies(specs: Sequence[PolicySpec], params: Params | None = None)
 
 
 def _settled(spec: PolicySpec, params: Params) -> tuple[object, ...]:
-    """Every setting of ``spec``, the omitted ones at their defaults under ``params``."""
-    from touchdown.mcts.settings import MCTSSettings
+    """Every setting of ``spec``, the omitted ones at the defaults its builders give them:
+    the problem's α, λ_explore and β (:func:`spec_params`) and the MCTS settings of §6.
+    """
+    from touchdown.mcts.settings import settings_from_spec
 
-    mcts = MCTSSettings()
-    defaults = {
-        "alpha": params.alpha,
-        "iterations": mcts.iterations,
-        "exploration_constant": mcts.exploration_constant,
-        "score": mcts.rollout_score,
-        "lambda_explore": params.lambda_explore,
-        "policy_seed": mcts.seed,
-        "beta": params.beta,
-    }
-    values = [getattr(spec, f.name) for f in fields(spec)]
-    return tuple(
-        defaults.get(f.name) if v is None else v for f, v in zip(fields(spec), values, strict=True)
-    )
+    seen = spec_params(spec, params)
+    mcts = settings_from_spec(spec)
+    return (spec.name, spec.explore, seen.alpha, seen.lambda_explore, seen.beta, mcts)
 
 
 #: The builders registered by this module, before any user registration: a name whose

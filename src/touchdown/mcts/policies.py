@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,7 +11,7 @@ from touchdown import kernels
 from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_offsets, l1_window, reachable_mask, reachable_window
 from touchdown.mcts import search
-from touchdown.mcts.settings import VARIANTS, MCTSSettings
+from touchdown.mcts.settings import VARIANTS, MCTSSettings, _SpecLike, settings_from_spec
 from touchdown.params import Params
 from touchdown.scores import BUILTIN_SCORES, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
@@ -266,38 +265,6 @@ class MCTSPolicy:
         """Search a fresh tree from (cell, z) and return its root action."""
         self.last_result = self.search(belief, cell, z)
         return self.last_result.action
-
-
-class _SpecLike(Protocol):
-    """The fields of :class:`touchdown.policies.PolicySpec` an MCTS builder reads."""
-
-    @property
-    def name(self) -> str: ...
-    @property
-    def alpha(self) -> float | None: ...
-    @property
-    def iterations(self) -> int | None: ...
-    @property
-    def exploration_constant(self) -> float | None: ...
-    @property
-    def score(self) -> str | None: ...
-    @property
-    def policy_seed(self) -> int | None: ...
-
-
-def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
-    """MCTSSettings from a policy spec's ``iterations``, ``exploration_constant`` and ``score``."""
-    defaults = MCTSSettings()
-    return MCTSSettings(
-        iterations=defaults.iterations if spec.iterations is None else spec.iterations,
-        exploration_constant=(
-            defaults.exploration_constant
-            if spec.exploration_constant is None
-            else spec.exploration_constant
-        ),
-        rollout_score=defaults.rollout_score if spec.score is None else spec.score,
-        seed=defaults.seed if spec.policy_seed is None else spec.policy_seed,
-    )
 
 
 def build_mcts_policy(spec: _SpecLike, params: Params, terrain: Terrain) -> MCTSPolicy:

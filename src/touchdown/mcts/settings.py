@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 from touchdown.errors import TouchdownError
 from touchdown.scores import SCORES
@@ -50,3 +51,35 @@ class MCTSSettings:
             raise TouchdownError(
                 f"unknown rollout score {self.rollout_score!r} (known: {', '.join(SCORES)})"
             )
+
+
+class _SpecLike(Protocol):
+    """The fields of :class:`touchdown.policies.PolicySpec` an MCTS builder reads."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def alpha(self) -> float | None: ...
+    @property
+    def iterations(self) -> int | None: ...
+    @property
+    def exploration_constant(self) -> float | None: ...
+    @property
+    def score(self) -> str | None: ...
+    @property
+    def policy_seed(self) -> int | None: ...
+
+
+def settings_from_spec(spec: _SpecLike) -> MCTSSettings:
+    """MCTSSettings from a policy spec's ``iterations``, ``exploration_constant`` and ``score``."""
+    defaults = MCTSSettings()
+    return MCTSSettings(
+        iterations=defaults.iterations if spec.iterations is None else spec.iterations,
+        exploration_constant=(
+            defaults.exploration_constant
+            if spec.exploration_constant is None
+            else spec.exploration_constant
+        ),
+        rollout_score=defaults.rollout_score if spec.score is None else spec.score,
+        seed=defaults.seed if spec.policy_seed is None else spec.policy_seed,
+    )

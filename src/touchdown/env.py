@@ -107,10 +107,6 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         # unknown generators refused when the environment is made, not at the first reset
         if generator is not None:
             check_generator_options(generator, terrain_params or {})
-            if generator == "lunar":
-                from touchdown.dem.lunar import LunarParams
-
-                LunarParams.from_options(terrain_params or {}, where="terrain_params")
         elif terrain_params:
             raise TouchdownError("terrain_params are the options of a generator: give generator")
         generator_named("prior", prior)

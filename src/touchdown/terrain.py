@@ -8,7 +8,7 @@ import inspect
 import numbers
 import os
 import zipfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -35,6 +35,9 @@ TERRAIN_GENERATORS: dict[str, TerrainGenerator] = {}
 #: (``register_generator(name, reads=...)``): its terrains then depend on nothing else but
 #: the seed, the grid and the options, so a sweep may draw each one once for every regime.
 GENERATOR_READS: dict[str, tuple[str, ...]] = {}
+#: The options check of a whole-terrain generator that registered one
+#: (``register_generator(name, check=...)``): it raises a one-line error for bad options.
+GENERATOR_CHECKS: dict[str, Callable[[dict[str, Any]], object]] = {}
 #: Optional hazard layers of a terrain built from a DEM (``[rows, cols]``, NaN = no data).
 HAZARD_LAYERS = ("slope_deg", "roughness_m")
 
@@ -74,11 +77,16 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
     return TERRAIN_GENERATORS
 
 
-def check_generator_options(name: str, options: Iterable[str]) -> None:
-    """Refuse, in one line, an option the whole-terrain generator ``name`` does not take (by
-    its signature ``fn(rng, params, ...)``; one with ``**options`` checks its own).
+def check_generator_options(name: str, options: Mapping[str, Any]) -> None:
+    """Refuse, in one line, options the whole-terrain generator ``name`` does not take: by
+    the check it registered, else by its signature ``fn(rng, params, ...)`` (one with
+    ``**options`` and no registered check checks its own when it is called).
     """
     fn = generator_named("terrain", name)
+    check = GENERATOR_CHECKS.get(name)
+    if check is not None:
+        check(dict(options))
+        return
     try:
         takes = list(inspect.signature(fn).parameters.values())
     except (TypeError, ValueError):  # no signature to read: the generator checks its own
@@ -142,13 +150,18 @@ def generator_named(kind: str, name: str) -> Callable[..., Any]:
 
 
 def register_generator(
-    name: str, reads: tuple[str, ...] | None = None
+    name: str,
+    reads: tuple[str, ...] | None = None,
+    check: Callable[[dict[str, Any]], object] | None = None,
 ) -> Callable[[TerrainGenerator], TerrainGenerator]:
     """Register a whole-terrain generator ``fn(rng, params, **options) -> Terrain`` (decorator).
 
     ``reads`` names the :class:`Params` fields ``fn`` reads (e.g. ``("rows", "cols")``); with
     it, a sweep draws grid g once for all the regimes it runs (σ_noise, k, the sensor) instead
     of once per regime. Leave it out when unsure: the terrain is then drawn every time.
+    ``check(options)`` refuses bad options in one line before anything is drawn
+    (:func:`check_generator_options`); without it the options are checked against ``fn``'s
+    signature.
     """
     if reads is not None:
         unknown = sorted(set(reads) - {f.name for f in dataclasses.fields(Params)})
@@ -161,6 +174,10 @@ def register_generator(
             GENERATOR_READS.pop(name, None)
         else:
             GENERATOR_READS[name] = tuple(reads)
+        if check is None:
+            GENERATOR_CHECKS.pop(name, None)
+        else:
+            GENERATOR_CHECKS[name] = check
         return fn
 
     return decorate

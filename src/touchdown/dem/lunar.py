@@ -178,7 +178,7 @@ def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> A
     return dem
 
 
-@register_generator("lunar", reads=("rows", "cols"))
+@register_generator("lunar", reads=("rows", "cols"), check=lambda o: LunarParams.from_options(o))
 def lunar_terrain(rng: np.random.Generator, params: Params, **options: Any) -> Terrain:
     """A ``lunar`` terrain of the parameters' grid size; ``options`` are
     :class:`LunarParams` fields.

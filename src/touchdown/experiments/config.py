@@ -232,17 +232,12 @@ def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any
                 f"{where}: a study of the whole-terrain generator {name!r} runs one σ_noise per "
                 f"grid (the terrain's own, else [params] sigma_noise); drop {key} from the study"
             )
-    if name == "lunar":
-        from touchdown.dem.lunar import LunarParams
+    from touchdown.terrain import check_generator_options
 
-        LunarParams.from_options(options, where=f"{where}: terrain_params")
-    else:
-        from touchdown.terrain import check_generator_options
-
-        try:
-            check_generator_options(name, options)
-        except TouchdownError as exc:
-            raise TouchdownError(f"{where}: terrain_params: {exc}") from None
+    try:
+        check_generator_options(name, options)
+    except TouchdownError as exc:
+        raise TouchdownError(f"{where}: terrain_params: {exc}") from None
     return name, tuple(sorted(options.items()))
 
 

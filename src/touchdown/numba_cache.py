@@ -14,7 +14,13 @@ from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent
 #: The modules holding ``@njit(cache=True)`` functions that call one another.
-COMPILED = ("kernels.py", "mcts/rng.py", "mcts/search.py", "engine/batch.py")
+COMPILED = (
+    "kernels.py",
+    "mcts/rng.py",
+    "mcts/search.py",
+    "engine/batch.py",
+    "deployable/lookahead.py",
+)
 _STAMP = _ROOT / "__pycache__" / "compiled-sources.sha256"
 
 

@@ -37,6 +37,15 @@ class PolicySpec:
             ``mcts-blackbox`` under a noisy sensor); ``None`` means 0 (§11).
         beta: β of the planner's score (the entropic scores of model §4), separate from the
             metric's β of §7 that the report uses; ``None`` means the problem's ``beta``.
+        depth: Looks whose outcomes ``lookahead`` expands below ``z_lookahead`` (§12).
+        z_lookahead: Altitude at and below which ``lookahead`` expands ``depth`` looks
+            (above it one look, the knowledge gradient) (§12).
+        samples: Common-random-number Monte Carlo draws of a multi-cell look (``lookahead``)
+            (§12).
+        objective: ``entropic`` (the metric's utility, the default) or ``mean`` for the
+            deployable planners of §12.
+        k_obs, alpha_obs: Progressive widening of ``pomcpow``'s observation branches: a node
+            visited N times has at most ceil(k_obs·N^alpha_obs) outcome children (§12).
 
     """
 
@@ -49,6 +58,12 @@ class PolicySpec:
     lambda_explore: float | None = None
     policy_seed: int | None = None
     beta: float | None = None
+    depth: int | None = None
+    z_lookahead: int | None = None
+    samples: int | None = None
+    objective: str | None = None
+    k_obs: float | None = None
+    alpha_obs: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
@@ -72,6 +87,19 @@ class PolicySpec:
             raise TouchdownError(f"beta must be > 0, got {self.beta}")
         if self.policy_seed is not None and self.policy_seed < 0:
             raise TouchdownError(f"policy seed must be >= 0, got {self.policy_seed}")
+        for setting, low in (("depth", 1), ("z_lookahead", 0), ("samples", 1)):
+            value = getattr(self, setting)
+            if value is not None and value < low:
+                raise TouchdownError(f"{setting.replace('_', '-')} must be >= {low}, got {value}")
+        if self.objective is not None and self.objective not in OBJECTIVES:
+            raise TouchdownError(
+                f"unknown objective {self.objective!r}{did_you_mean(self.objective, OBJECTIVES)}"
+                f" (known: {', '.join(OBJECTIVES)})"
+            )
+        if self.k_obs is not None and not (math.isfinite(self.k_obs) and self.k_obs > 0):
+            raise TouchdownError(f"k-obs must be > 0, got {self.k_obs}")
+        if self.alpha_obs is not None and not 0 < self.alpha_obs <= 1:
+            raise TouchdownError(f"alpha-obs must be in (0, 1], got {self.alpha_obs}")
         for setting, (applies, where) in _SETTING_APPLIES.items():
             value = getattr(self, setting)
             if value not in (None, False) and not applies(self):
@@ -97,9 +125,9 @@ class PolicySpec:
                 hint = did_you_mean(key.replace("_", "-"), [*keys, "explore"])
                 raise TouchdownError(f"bad policy option {part!r} in {text!r}{hint}")
             try:
-                if key == "score":
+                if key in ("score", "objective"):
                     kwargs[key] = value
-                elif key in ("iterations", "policy_seed"):
+                elif key in ("iterations", "policy_seed", "depth", "z_lookahead", "samples"):
                     kwargs[key] = int(value)
                 else:
                     kwargs[key] = float(value)
@@ -125,6 +153,12 @@ class PolicySpec:
             "lambda_explore",
             "policy_seed",
             "beta",
+            "depth",
+            "z_lookahead",
+            "samples",
+            "objective",
+            "k_obs",
+            "alpha_obs",
         ):
             value = getattr(self, field)
             if value is not None:
@@ -147,6 +181,18 @@ class PolicySpec:
             base = f"{base} β={self.beta:g}"
         if self.lambda_explore is not None:
             base = f"{base} λ={self.lambda_explore:g}"
+        for field, short in (
+            ("depth", "d"),
+            ("z_lookahead", "zl"),
+            ("samples", "m"),
+            ("k_obs", "k_obs"),
+            ("alpha_obs", "α_obs"),
+        ):
+            value = getattr(self, field)
+            if value is not None:
+                base = f"{base} {short}={value:g}"
+        if self.objective is not None:
+            base = f"{base} ({self.objective})"
         if self.policy_seed is not None:
             base = f"{base} seed={self.policy_seed}"
         return f"{base} expl" if self.explore else base
@@ -191,7 +237,16 @@ def _beta_applies(spec: PolicySpec) -> bool:
 
 
 def _mcts(spec: PolicySpec) -> bool:
-    return _is_custom(spec) or spec.name.startswith("mcts-")
+    return _is_custom(spec) or spec.name.startswith("mcts-") or spec.name == "pomcpow"
+
+
+#: The objectives of the deployable planners of §12: the metric's entropic utility of v, or
+#: its expectation.
+OBJECTIVES: tuple[str, ...] = ("entropic", "mean")
+#: The planners that read the lookahead settings (depth, z_lookahead, samples).
+_LOOKAHEADS = ("lookahead", "anticipate")
+#: The deployable belief-space planners of model §12.
+DEPLOYABLE_POLICIES: tuple[str, ...] = ("lookahead", "anticipate", "pomcpow")
 
 
 #: Each optional setting of a spec: when it applies, and the words that say so. A setting
@@ -202,12 +257,24 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
         _alpha_applies,
         "cvar, evar, mcts-cvar, and mcts-blackbox/mcts-belief with score=cvar or evar",
     ),
-    "iterations": (_mcts, "mcts-* policies"),
-    "exploration_constant": (_mcts, "mcts-* policies"),
+    "iterations": (_mcts, "mcts-* policies and pomcpow"),
+    "exploration_constant": (_mcts, "mcts-* policies and pomcpow"),
     "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
-    "policy_seed": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
+    "policy_seed": (
+        lambda s: s.name in SAMPLING_POLICIES or s.name in DEPLOYABLE_POLICIES,
+        "mcts-blackbox, mcts-belief, lookahead and pomcpow",
+    ),
     "lambda_explore": (lambda s: s.explore, "exploratory planners (NAME:explore)"),
-    "beta": (_beta_applies, "one-step planners on an entropic score, or on a score of your own"),
+    "beta": (
+        lambda s: _beta_applies(s) or s.name in DEPLOYABLE_POLICIES,
+        "one-step planners on an entropic score, a score of your own, lookahead and pomcpow",
+    ),
+    "depth": (lambda s: s.name == "lookahead", "lookahead"),
+    "z_lookahead": (lambda s: s.name in _LOOKAHEADS, "lookahead and anticipate"),
+    "samples": (lambda s: s.name in _LOOKAHEADS, "lookahead and anticipate"),
+    "objective": (lambda s: s.name in DEPLOYABLE_POLICIES, "lookahead and pomcpow"),
+    "k_obs": (lambda s: s.name == "pomcpow", "pomcpow"),
+    "alpha_obs": (lambda s: s.name == "pomcpow", "pomcpow"),
 }
 
 
@@ -236,6 +303,9 @@ LABELS: dict[str, str] = {
     "mcts-blackbox": "MCTS Blackbox",
     "mcts-belief": "MCTS Belief",
     "decode": "Decode",
+    "lookahead": "Lookahead",
+    "anticipate": "Anticipate",
+    "pomcpow": "POMCPOW",
 }
 
 #: Policies that read ``score`` (their rollout score) and ``policy_seed`` (§6, §11).
@@ -338,6 +408,32 @@ def _build_mcts(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
 for _variant in _MCTS_VARIANTS:
     register_policy(f"mcts-{_variant}", _build_mcts)
 
+
+def _build_lookahead(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``lookahead`` (§12; imports the compiled search on first use)."""
+    from touchdown.deployable.lookahead import build_lookahead
+
+    return build_lookahead(spec, spec_params(spec, params), terrain)
+
+
+def _build_pomcpow(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``pomcpow`` (§12; imports the compiled search on first use)."""
+    from touchdown.deployable.pomcpow import build_pomcpow
+
+    return build_pomcpow(spec, spec_params(spec, params), terrain)
+
+
+def _build_anticipate(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy:
+    """Build ``anticipate`` (§12; imports the compiled search on first use)."""
+    from touchdown.deployable.anticipate import build_anticipate
+
+    return build_anticipate(spec, spec_params(spec, params), terrain)
+
+
+register_policy("lookahead", _build_lookahead, sensors=("designed", "gaussian"))
+register_policy("anticipate", _build_anticipate, sensors=("designed", "gaussian"))
+register_policy("pomcpow", _build_pomcpow, sensors=("designed", "gaussian"))
+
 #: The five MCTS policies of the paper's figures (model §6, §8).
 MCTS_POLICIES: tuple[str, ...] = (
     "mcts-mean",
@@ -396,9 +492,12 @@ def _settled(spec: PolicySpec, params: Params) -> tuple[object, ...]:
     """Every setting of ``spec``, the omitted ones at the defaults its builders give them:
     the problem's α, λ_explore and β (:func:`spec_params`) and the MCTS settings of §6.
     """
+    from touchdown.deployable.settings import settings_from_spec as deployable_settings
     from touchdown.mcts.settings import settings_from_spec
 
     seen = spec_params(spec, params)
+    if spec.name in DEPLOYABLE_POLICIES:
+        return (spec.name, seen.beta, deployable_settings(spec))
     mcts = settings_from_spec(spec)
     return (spec.name, spec.explore, seen.alpha, seen.lambda_explore, seen.beta, mcts)
 

@@ -1,0 +1,75 @@
+"""The predictive law of a look, as the deployable planners of model §12 read it.
+
+A look at altitude z from cell s refines every cell c of the footprint F(s, z). Its outcome,
+as the lander can predict it from its belief alone, moves the mean and shrinks the variance:
+
+    σ'(c)² = predicted variance after the look (the sensor model's ``predicted_sigma``, §10),
+    μ'(c)  = μ(c) + √(σ(c)² − σ'(c)²)·ξ(c),   ξ(c) ~ N(0, 1) independently per cell.
+
+For ``gaussian`` this is exact: the outcome o(c) ~ N(μ(c), σ(c)² + s(z)²) and the Kalman
+update make μ' Gaussian with the preposterior variance σ² − σ'² (the law of total variance).
+For ``designed`` the update is not a posterior; the planners assume the same law with the
+designed σ' = min(σ, σ_new(z)) — the law a lander that took its σ for a posterior would
+predict. It is misspecified there, as ``mcts-belief``'s world model is (docs/model.md §12).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from touchdown.deployable.settings import PREDICTIVE_SENSORS
+from touchdown.errors import TouchdownError
+from touchdown.params import Params
+from touchdown.sensing import sigma_after
+from touchdown.sensors import measurement_variance
+
+Array = NDArray[np.float64]
+
+#: Law codes of the compiled searches: the designed min rule and the Kalman rule.
+LAW_DESIGNED, LAW_GAUSSIAN = 0, 1
+
+
+@dataclass(frozen=True)
+class LookLaw:
+    """The predictive law of a look at each altitude z = 0 … z0.
+
+    Attributes:
+        code: :data:`LAW_DESIGNED` or :data:`LAW_GAUSSIAN`.
+        variance: ``[z0 + 1]`` measurement variance s(z)² (gaussian; ``inf`` where a look
+            carries nothing, 0 at z = 0); unused (``inf``) for designed.
+        sigma_new: ``[z0 + 1]`` σ_new(z) = σ_noise·(1 − w(z)) (designed; §3).
+
+    """
+
+    code: int
+    variance: Array
+    sigma_new: Array
+
+    def posterior_var(self, var: Array | float, z: int) -> Array:
+        """σ'² after one look at altitude ``z``, elementwise on ``var`` = σ² (§10, §12)."""
+        v = np.asarray(var, dtype=np.float64)
+        if self.code == LAW_DESIGNED:
+            return np.minimum(v, self.sigma_new[z] ** 2)
+        s2 = float(self.variance[z])
+        if math.isinf(s2):
+            return v.copy()
+        if s2 == 0.0:
+            return np.zeros_like(v)
+        return v * s2 / (v + s2)
+
+
+def look_law(params: Params, who: str = "this planner") -> LookLaw:
+    """The predictive law of ``params.sensor``; refused in one line under a sensor without one."""
+    if params.sensor not in PREDICTIVE_SENSORS:
+        raise TouchdownError(
+            f"{who} needs the predictive law of a look, which sensor {params.sensor!r} does not "
+            f"give (sensors with one: {', '.join(PREDICTIVE_SENSORS)})"
+        )
+    sigma_new = np.array([sigma_after(z, params) for z in range(params.z0 + 1)])
+    if params.sensor == "gaussian":
+        return LookLaw(LAW_GAUSSIAN, measurement_variance(params), sigma_new)
+    return LookLaw(LAW_DESIGNED, np.full(params.z0 + 1, np.inf), sigma_new)

@@ -62,8 +62,8 @@ class POMCPOWSettings:
     """
 
     iterations: int = 700
-    exploration_constant: float = 1.0
-    k_obs: float = 2.0
+    exploration_constant: float = 4.0
+    k_obs: float = 8.0
     alpha_obs: float = 0.25
     objective: str = "entropic"
     seed: int = 0

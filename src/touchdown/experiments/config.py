@@ -25,6 +25,7 @@ policy name.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from dataclasses import dataclass, fields
 from importlib import resources
@@ -35,7 +36,7 @@ from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
 from touchdown.policies import PolicySpec, applies_under, distinct_policies, expand_policies
 
-PRESETS = ("quick", "paper", "paper-large")
+PRESETS = ("quick", "paper", "paper-large", "deployable")
 _STUDY_KEYS = {
     "name",
     "seed",
@@ -52,7 +53,7 @@ _STUDY_KEYS = {
     "terrain",
     "terrain_params",
 }
-_TOP_KEYS = {"name", "description", "params", "study"}
+_TOP_KEYS = {"name", "description", "params", "products", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
 ROLES = ("eval", "tuning")
 
@@ -116,6 +117,8 @@ class Experiment:
     params: Params
     studies: tuple[Study, ...]
     description: str = ""
+    #: Report products to write (their letters, e.g. ``("i",)``); empty: every product.
+    products: tuple[str, ...] = ()
 
     def with_params(self, changes: dict[str, Any]) -> Experiment:
         """Problem options applied to every study: ``k`` and ``sigma_noise`` replace each
@@ -127,7 +130,7 @@ class Experiment:
         rest = {key: value for key, value in changes.items() if key not in regime}
         params = self.params.with_(**rest) if rest else self.params
         studies = tuple(_with_regime(s, regime) for s in self.studies)
-        return Experiment(self.name, params, studies, self.description)
+        return dataclasses.replace(self, params=params, studies=studies)
 
     def scale_grids(self, factor: float) -> Experiment:
         """Every study's grids per regime multiplied by ``factor`` (rounded, at least 1)."""
@@ -137,7 +140,7 @@ class Experiment:
         for s in self.studies:
             grids = max(1, round(s.grids * factor))
             studies.append(Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)}))
-        return Experiment(self.name, self.params, tuple(studies), self.description)
+        return dataclasses.replace(self, studies=tuple(studies))
 
     def with_grids(self, grids: int) -> Experiment:
         """Every study cut (or grown) to ``grids`` grids per regime."""
@@ -145,7 +148,7 @@ class Experiment:
             Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)})
             for s in self.studies
         )
-        return Experiment(self.name, self.params, studies, self.description)
+        return dataclasses.replace(self, studies=studies)
 
 
 def _as_dict(study: Study) -> dict[str, Any]:
@@ -364,7 +367,17 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
         params=params,
         studies=tuple(studies),
         description=str(data.get("description", "")),
+        products=_products(data.get("products", []), source),
     )
+
+
+def _products(value: Any, source: str | Path) -> tuple[str, ...]:
+    """The top-level ``products`` key: a list of report product names (checked by the
+    report, which knows them).
+    """
+    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+        raise TouchdownError(f"{source}: products must be a list of product names, got {value!r}")
+    return tuple(value)
 
 
 def _sensors(value: Any, where: str) -> tuple[str, ...]:

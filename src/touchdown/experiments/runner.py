@@ -486,6 +486,8 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
         "params": experiment.params.to_dict(),
         "studies": studies,
     }
+    if experiment.products:
+        manifest["products"] = list(experiment.products)
     if plugins.LOADED:  # only then: manifests of runs without --import stay as they were
         manifest["imports"] = plugins.loaded()
     return manifest

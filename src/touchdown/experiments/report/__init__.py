@@ -24,6 +24,7 @@ from touchdown.errors import TouchdownError
 from touchdown.experiments.report import (
     alpha,
     compute,
+    deployable,
     gap,
     heatmap,
     physical,
@@ -61,7 +62,10 @@ PRODUCTS: list[tuple[str, Product]] = [
     ("e", heatmap.heatmap_product),
 ]
 #: Products after (f) and (g), e.g. ``("h", physical_product)``; see :func:`register_product`.
-EXTRA_PRODUCTS: list[tuple[str, Product]] = [("h", physical.physical_product)]
+EXTRA_PRODUCTS: list[tuple[str, Product]] = [
+    ("h", physical.physical_product),
+    ("i", deployable.deployable_product),
+]
 
 
 def register_product(name: str, product: Product) -> None:
@@ -71,6 +75,25 @@ def register_product(name: str, product: Product) -> None:
     """
     EXTRA_PRODUCTS[:] = [(n, p) for n, p in EXTRA_PRODUCTS if n != name]
     EXTRA_PRODUCTS.append((name, product))
+
+
+def product_names() -> list[str]:
+    """Every product's name, in the report's order (an experiment's ``products`` key)."""
+    return [*(n for n, _ in PRODUCTS), "f", "g", *(n for n, _ in EXTRA_PRODUCTS), "studies"]
+
+
+def _wanted(manifest: dict[str, object]) -> set[str]:
+    """The products the experiment asks for (its ``products`` key), else every product."""
+    names = product_names()
+    asked = manifest.get("products") or names
+    assert isinstance(asked, list)
+    unknown = [n for n in asked if n not in names]
+    if unknown:
+        raise TouchdownError(
+            f"unknown report product {unknown[0]!r} in the experiment's products "
+            f"(known: {', '.join(names)})"
+        )
+    return set(asked)
 
 
 def load_rows(out: str | Path) -> Rows:
@@ -123,17 +146,23 @@ def write_report(out: str | Path, baseline: str | None = None, per_study: bool =
         "are (k, σ_noise). Intervals of single policies are 95 % percentile bootstraps (1000 "
         "resamples); claims use paired bootstraps of differences on the same grids."
     )
-    for _, product in PRODUCTS:
-        product(report, rows)
-    results = evaluate(CLAIMS, rows)
-    claims_product(report, results, rows)
-    sensing.sensing_product(report, rows, CLAIMS, results)
+    wanted = _wanted(manifest)
+    for name, product in PRODUCTS:
+        if name in wanted:
+            product(report, rows)
+    if "f" in wanted:
+        results = evaluate(CLAIMS, rows)
+        claims_product(report, results, rows)
+        if "g" in wanted:
+            sensing.sensing_product(report, rows, CLAIMS, results)
     for name, product in EXTRA_PRODUCTS:
+        if name not in wanted:
+            continue
         declared = product(report, rows)
         if declared:
             table = pd.DataFrame([c.to_dict() for c in declared])
             report.add(f"Claims of product ({name}):\n\n" + report.table(table, f"claims_{name}"))
-    if per_study:
+    if per_study and "studies" in wanted:
         studies.study_product(report, rows, baseline)
     path = out / "REPORT.md"
     text = "\n\n".join(report.sections) + "\n"

@@ -1,0 +1,240 @@
+"""(i) Deployable planners (model §12): what a lander that cannot read the truth can reach.
+
+Per (terrain, sensor, regime) of the evaluation rows that hold a deployable planner
+(``anticipate``, ``lookahead``, ``pomcpow``, ``mcts-belief``): every policy's mean, P1, CE
+and decision time; the best paper heuristic *chosen on the tuning rows* of the same terrain,
+sensor and regime (highest CE there), never on the evaluation grids; every planner's paired
+difference with it (paired bootstrap over grids); and, under ``gaussian``, the
+information-relaxation bound of :mod:`touchdown.deployable.bound` computed on the same worlds
+(regenerated from their seed and grid — no episode is run), with the share of the gap
+between the best heuristic and the bound that each planner closes. The claims "planner X
+beats the best heuristic on CE" are decided with the paired rule of product (f), one claim per
+planner (no claim rests on the best of several intervals).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from touchdown.experiments.report.base import Report, Rows, aligned, is_heuristic, label
+from touchdown.experiments.report.claims import (
+    ClaimResult,
+    decide,
+    difference,
+    not_tested,
+)
+from touchdown.paired import certainty_equivalent, paired_compare
+from touchdown.params import Params
+from touchdown.policies import PolicySpec
+
+#: The deployable planners of model §11 and §12, by policy name.
+PLANNERS = ("anticipate", "lookahead", "pomcpow", "mcts-belief")
+#: References that read the truth (shown, never chosen as a baseline).
+REFERENCES = ("mcts-blackbox", "oracle-exact")
+#: Regimes are (terrain, sensor, k, σ_noise); a physical terrain sets σ_noise per grid.
+_KEYS = ["terrain", "sensor", "k", "sigma_noise"]
+
+
+def _name(policy: str) -> str:
+    return policy if policy == BOUND else PolicySpec.parse(policy).name
+
+
+def _params(manifest: dict[str, Any]) -> Params:
+    raw = dict(manifest.get("params", {}))
+    if raw.get("start") is not None:
+        raw["start"] = tuple(raw["start"])
+    return Params(**raw)
+
+
+def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, float, float | None], Any]]:
+    """(terrain, sensor, k, σ_noise or None on a physical terrain) and its rows."""
+    smooth = frame["terrain"] == "smooth"
+    for key, group in frame[smooth].groupby(_KEYS, sort=True):
+        yield (str(key[0]), str(key[1]), float(key[2]), float(key[3])), group
+    for key, group in frame[~smooth].groupby(_KEYS[:3], sort=True):
+        yield (str(key[0]), str(key[1]), float(key[2]), None), group
+
+
+def _same(frame: pd.DataFrame, key: tuple[str, str, float, float | None]) -> pd.DataFrame:
+    terrain, sensor, k, sigma = key
+    sub = frame[(frame["terrain"] == terrain) & (frame["sensor"] == sensor) & (frame["k"] == k)]
+    return sub if sigma is None else sub[sub["sigma_noise"] == sigma]
+
+
+def best_heuristic(tuning: pd.DataFrame, beta: float) -> str | None:
+    """The heuristic of highest CE on the tuning rows (first in row order on a tie)."""
+    best, best_ce = None, -np.inf
+    for policy, group in tuning.groupby("policy", sort=False):
+        if not is_heuristic(str(policy)) or _name(str(policy)) in PLANNERS:
+            continue
+        ce = float(certainty_equivalent(group["landing_value"].to_numpy(), beta))
+        if ce > best_ce:
+            best, best_ce = str(policy), ce
+    return best
+
+
+def bound_column(
+    group: pd.DataFrame, key: tuple[str, str, float, float | None], params: Params
+) -> pd.DataFrame:
+    """The bound's value per world of ``group`` (policy column ``deployable-bound``)."""
+    from touchdown.deployable.bound import bound_values
+    from touchdown.terrain import make_terrain, parse_terrain_label
+
+    terrain, sensor, k, sigma = key
+    worlds = group[["seed", "grid", "sigma_noise"]].drop_duplicates().sort_values(["seed", "grid"])
+    generator, options = parse_terrain_label(terrain)
+    regime = params.with_(sensor=sensor, k=k)
+    if sigma is not None:
+        regime = regime.with_(sigma_noise=sigma)
+    lands = []
+    for seed, grid in worlds[["seed", "grid"]].itertuples(index=False):
+        if generator == "smooth" and not options:
+            lands.append(make_terrain(regime, int(seed), int(grid)))
+        else:
+            lands.append(make_terrain(regime, int(seed), int(grid), generator=generator, **options))
+    values = (
+        np.concatenate([bound_values([land], land.params_for(regime)) for land in lands])
+        if sigma is None
+        else bound_values(lands, regime)
+    )
+    rows = worlds.assign(policy=BOUND, landing_value=values, terrain=terrain, sensor=sensor, k=k)
+    return rows
+
+
+#: The policy column of the bound's rows (not a policy: a value per world, model §12).
+BOUND = "deployable-bound"
+
+
+def _summary(group: pd.DataFrame, beta: float) -> pd.DataFrame:
+    records = []
+    for policy, rows in group.groupby("policy", sort=False):
+        v = rows["landing_value"].to_numpy()
+        ms = rows["step_ms_mean"].to_numpy() if "step_ms_mean" in rows else np.array([np.nan])
+        records.append(
+            {
+                "label": "Deployable bound" if policy == BOUND else label(str(policy)),
+                "policy": policy,
+                "n": len(v),
+                # the bound bounds the CE (or, under objective=mean, the mean) only
+                "mean": float(np.mean(v)) if policy != BOUND else np.nan,
+                "p1": float(np.percentile(v, 1)) if policy != BOUND else np.nan,
+                "ce": float(certainty_equivalent(v, beta)),
+                "ms_per_decision": float(np.nanmean(ms)) if policy != BOUND else np.nan,
+            }
+        )
+    return pd.DataFrame(records).sort_values("ce", ascending=False, kind="stable")
+
+
+def _paired(group: pd.DataFrame, base: str, beta: float, gap: float | None) -> pd.DataFrame:
+    records = []
+    for policy in group["policy"].unique():
+        if policy == base:
+            continue
+        values = aligned(group, [policy, base])
+        if not len(values):
+            continue
+        c = paired_compare(values[:, 0], values[:, 1], beta)
+        record = {
+            "label": "Deployable bound" if policy == BOUND else label(str(policy)),
+            "n": c.n,
+            "wins": c.wins,
+            "ties": c.ties,
+            "losses": c.losses,
+            "ce": c.ce,
+            "ce_lo": c.ce_lo,
+            "ce_hi": c.ce_hi,
+            "mean": c.mean,
+            "mean_lo": c.mean_lo,
+            "mean_hi": c.mean_hi,
+            "p1": c.p1,
+            "p1_lo": c.p1_lo,
+            "p1_hi": c.p1_hi,
+        }
+        if policy == BOUND:  # a bound on the CE only: its mean and P1 bound nothing
+            for name in ("mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi", "wins", "losses"):
+                record[name] = np.nan
+        if gap is not None and gap > 0 and policy != BOUND:
+            record["gap_closed"] = c.ce / gap
+        records.append(record)
+    return pd.DataFrame(records)
+
+
+def _heading(key: tuple[str, str, float, float | None]) -> str:
+    terrain, sensor, k, sigma = key
+    regime = f"k = {k:g}, σ_noise = {sigma:g}" if sigma is not None else f"k = {k:g}"
+    return f"{terrain}, sensor `{sensor}`, {regime}"
+
+
+def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
+    """(i): the tables and the claims of the module docstring; nothing without planners."""
+    frame = rows.all
+    evals = frame[frame["role"] == "eval"]
+    planners = evals[evals["policy"].map(_name).isin(PLANNERS)]
+    if planners.empty:
+        return None
+    params = _params(rows.manifest)
+    tuning = frame[frame["role"] == "tuning"]
+    report.add(
+        "## (i) Deployable planners (model §12)\n\n"
+        "Policies that read only the belief, their cell and altitude (never Y), against the "
+        "best paper heuristic of the regime — the heuristic of highest CE on the tuning grids "
+        "(their own base seed), paired on the evaluation grids. Under `gaussian` the bound of "
+        "model §12 (information relaxation keeping the single-cell looks) is computed on the "
+        "same worlds: no deployable policy's CE can exceed its CE but by sampling noise; "
+        "`gap_closed` is a planner's CE gain over the heuristic as a share of the bound's. The "
+        "bound bounds the CE only (it maximises the entropic utility), so it has no mean or "
+        "P1. "
+        "Decision times are per decision, measured inside the sweep's worker processes."
+    )
+    claims: list[ClaimResult] = []
+    for key, group in _groups(evals):
+        if not group["policy"].map(_name).isin(PLANNERS).any():
+            continue
+        base = best_heuristic(_same(tuning, key), rows.beta)
+        gap = None
+        if key[1] == "gaussian":
+            bound = bound_column(group, key, params)
+            group = pd.concat([group, bound], ignore_index=True)
+        title = _heading(key)
+        summary = _summary(group, rows.beta)
+        text = f"### {title}\n\n"
+        if base is None:
+            text += "No tuning rows of the paper's heuristics here: no baseline is chosen.\n\n"
+        else:
+            text += f"Best heuristic on the tuning grids: {label(base)} (`{base}`).\n\n"
+        stem = "deployable_" + "_".join(
+            str(x).replace(".", "p") for x in key if x is not None
+        ).replace("(", "").replace(")", "").replace("=", "").replace(", ", "_")
+        text += report.table(summary, stem)
+        if base is not None:
+            tables = report.out / "tables"
+            tables.mkdir(parents=True, exist_ok=True)
+            pd.DataFrame({"policy": [base]}).to_csv(tables / f"{stem}_base.csv", index=False)
+            ce = dict(zip(summary["policy"], summary["ce"], strict=True))
+            if BOUND in ce:
+                gap = ce[BOUND] - ce[base]
+            paired = _paired(group, base, rows.beta, gap)
+            if not paired.empty:
+                text += f"\n\nPaired against {label(base)} (difference, 95 % interval):\n\n"
+                text += report.table(paired, stem + "_paired")
+            claims.extend(_claims(group, key, base, rows.beta))
+        report.add(text)
+    return claims
+
+
+def _claims(
+    group: pd.DataFrame, key: tuple[str, str, float, float | None], base: str, beta: float
+) -> list[ClaimResult]:
+    """One claim per planner (so no claim rests on the best of several intervals)."""
+    out = []
+    for policy in group["policy"].unique():
+        if _name(str(policy)) not in PLANNERS:
+            continue
+        claim = f"[{_heading(key)}] {label(str(policy))} beats the best heuristic on CE"
+        evidence = [difference(group, str(policy), base, "ce", beta, 1)]
+        out.append(decide(claim, evidence))
+    return out or [not_tested(f"[{_heading(key)}] a planner beats the best heuristic", "none")]

@@ -55,9 +55,9 @@ def slug(heading: str) -> str:
     return text.replace(" ", "-")
 
 
-def test_model_has_sections_1_to_11_in_order():
+def test_model_has_sections_1_to_12_in_order():
     found = [int(n) for n in re.findall(r"^## §(\d+) ", MODEL.read_text(), flags=re.M)]
-    assert found == list(range(1, 12))
+    assert found == list(range(1, 13))
 
 
 def test_every_citation_resolves_in_docs_model():

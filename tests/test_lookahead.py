@@ -263,3 +263,26 @@ def test_anticipate_runs_deterministically_without_the_truth():
         assert a.act(belief, (6, 6), z) == b.act(belief, (6, 6), z)
     with pytest.raises(TouchdownError, match="does not apply"):
         td.PolicySpec.parse("anticipate:depth=2")
+
+
+def test_anticipate_cache_stays_exact_when_its_looks_see_several_cells():
+    """At θ = 1 the look at z = 1 sees the 3 × 3 cells around it: J reads their belief too."""
+    from touchdown.deployable.anticipate import AnticipatePolicy
+    from touchdown.deployable.lookahead import two_look_values
+
+    p = td.Params(rows=9, cols=9, z0=8, z_upd=7, k=4, sigma_noise=4, theta=1.0, sensor="gaussian")
+    t = td.make_terrain(p, seed=5, grid=1)
+    policy = AnticipatePolicy(p, LookaheadSettings(z_lookahead=1, samples=4))
+    assert policy.z_a == 1
+    belief = td.Belief.initial(t, p)
+    cell = p.start_cell
+    for z in range(p.z0, 2, -1):
+        sensor_for(p).sense(belief, t, cell, z)
+        cell = move(cell, policy.act(belief, cell, z), (9, 9))
+        fresh = two_look_values(
+            belief.mu.ravel(), np.square(belief.sigma).ravel(), np.arange(81), 1, 9, 9,
+            policy._off_ptr, policy._off_di, policy._off_dj, policy.law.code,
+            policy.law.variance, policy.law.sigma_new, p.c_move, p.beta, True,
+            policy._gh_x, policy._gh_w, policy._xi_tree, policy._xi_kg,
+        )  # fmt: skip
+        np.testing.assert_allclose(policy._value, fresh, atol=1e-12)

@@ -47,6 +47,19 @@ def single_cell_looks(params: Params) -> int:
     return max(z, 1)
 
 
+def dependence(params: Params, z_a: int) -> NDArray[np.bool_]:
+    """The offsets whose belief J(c) reads: the landing cells within L1 distance z_a when
+    every look at 1 … z_a sees one cell, else also the footprints of those looks (a square
+    of half-width z_a + ⌈r(z_a)⌉, generous).
+    """
+    radius = z_a * float(np.tan(params.theta))
+    if radius + 1e-9 < 1.0:
+        offsets = np.arange(-z_a, z_a + 1)
+        return np.abs(offsets[:, None]) + np.abs(offsets[None, :]) <= z_a
+    half = z_a + int(np.ceil(radius))
+    return np.ones((2 * half + 1, 2 * half + 1), dtype=bool)
+
+
 class AnticipatePolicy(LookaheadPolicy):
     """``anticipate`` (module docstring); ``last_target`` the cell it steps toward."""
 
@@ -57,8 +70,7 @@ class AnticipatePolicy(LookaheadPolicy):
         self._value = np.zeros(params.rows * params.cols)
         self._seen_mu: Array | None = None
         self._seen_var = np.zeros(shape)
-        offsets = np.arange(-self.z_a, self.z_a + 1)
-        self._diamond = np.abs(offsets[:, None]) + np.abs(offsets[None, :]) <= self.z_a
+        self._diamond = dependence(params, self.z_a)
         # the draws of J's multi-cell looks (none at θ = π/8) are fixed for the episode
         width = int(np.max(np.diff(self._off_ptr[: self.z_a + 1]), initial=1))
         m = self.settings.samples

@@ -188,7 +188,10 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         "`gap_closed` is a planner's CE gain over the heuristic as a share of the bound's. The "
         "bound bounds the CE only (it maximises the entropic utility), so it has no mean or "
         "P1. "
-        "Decision times are per decision, measured inside the sweep's worker processes."
+        "Decision times are per decision, measured inside the sweep's worker processes. "
+        "`mcts-belief` is model §11's search, kept as specified; why it lands below the "
+        "greedy heuristics (root visits locked onto early luck, open-loop tree, risk-neutral "
+        "return) is measured in docs/model.md §11."
     )
     claims: list[ClaimResult] = []
     for key, group in _groups(evals):

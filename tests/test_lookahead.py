@@ -39,8 +39,9 @@ def decide(policy, belief, cell, z):
 
 @pytest.mark.parametrize("sensor", ["gaussian", "designed"])
 @pytest.mark.parametrize("objective", ["entropic", "mean"])
-def test_compiled_equals_reference(sensor, objective):
-    p = td.Params(rows=5, cols=6, z0=6, z_upd=6, k=2, sigma_noise=3, theta=0.5, sensor=sensor)
+@pytest.mark.parametrize("theta", [0.5, 0.9])  # at 0.9 a footprint leaves the L1 ball R(s, z)
+def test_compiled_equals_reference(sensor, objective, theta):
+    p = td.Params(rows=5, cols=6, z0=6, z_upd=6, k=2, sigma_noise=3, theta=theta, sensor=sensor)
     t = td.make_terrain(p, seed=3, grid=1)
     b = noisy_belief(t)
     for depth in (1, 2, 3, 5):
@@ -274,6 +275,7 @@ def test_anticipate_cache_stays_exact_when_its_looks_see_several_cells():
     t = td.make_terrain(p, seed=5, grid=1)
     policy = AnticipatePolicy(p, LookaheadSettings(z_lookahead=1, samples=4))
     assert policy.z_a == 1
+    ref = ReferenceLookahead(p, policy.law, (policy._gh_x, policy._gh_w))
     belief = td.Belief.initial(t, p)
     cell = p.start_cell
     for z in range(p.z0, 2, -1):
@@ -286,3 +288,6 @@ def test_anticipate_cache_stays_exact_when_its_looks_see_several_cells():
             policy._gh_x, policy._gh_w, policy._xi_tree, policy._xi_kg,
         )  # fmt: skip
         np.testing.assert_allclose(policy._value, fresh, atol=1e-12)
+        for c in ((4, 4), (0, 8)):  # the plain recursion reads the draws it needs, no more
+            w = ref.w(belief.mu, belief.sigma**2, c, 1, 1, policy._xi_tree, policy._xi_kg)
+            assert fresh[c[0] * 9 + c[1]] == pytest.approx(w, abs=1e-9)

@@ -72,7 +72,8 @@ class AnticipatePolicy(LookaheadPolicy):
         self._seen_var = np.zeros(shape)
         self._diamond = dependence(params, self.z_a)
         # the draws of J's multi-cell looks (none at θ = π/8) are fixed for the episode
-        width = int(np.max(np.diff(self._off_ptr[: self.z_a + 1]), initial=1))
+        # J looks at altitudes z_a … 1: the widest of those footprints
+        width = int(np.max(np.diff(self._off_ptr[: self.z_a + 2]), initial=1))
         m = self.settings.samples
         self._xi_tree = self._rng.standard_normal((max(self.z_a - 1, 1), m, width))
         self._xi_kg = self._rng.standard_normal((m, width))

@@ -78,10 +78,11 @@ def _collect(
     mu: np.ndarray, var: np.ndarray, s: int, zp: int, rows: int, cols: int,
     off_ptr: np.ndarray, off_di: np.ndarray, off_dj: np.ndarray,
     code: int, variance: np.ndarray, sigma_new: np.ndarray,
-    idx: np.ndarray, shift: np.ndarray, varp: np.ndarray,
+    idx: np.ndarray, shift: np.ndarray, varp: np.ndarray, reach: int,
 ) -> int:  # fmt: skip
     """The cells a look at (s, zp) refines, in footprint (row-major) order: their flat index,
-    the sd √(σ² − σ'²) of their mean's move and σ'². Returns how many.
+    the sd √(σ² − σ'²) of their mean's move and σ'². With ``reach`` ≥ 0 only those within L1
+    distance ``reach`` of s (the knowledge gradient's R(s, zp)). Returns how many.
     """
     i0 = s // cols
     j0 = s % cols
@@ -92,6 +93,8 @@ def _collect(
         i = i0 + off_di[k]
         j = j0 + off_dj[k]
         if i < 0 or i >= rows or j < 0 or j >= cols:
+            continue
+        if reach >= 0 and abs(off_di[k]) + abs(off_dj[k]) > reach:
             continue
         c = i * cols + j
         v = var[c]
@@ -125,11 +128,12 @@ def _knowledge_gradient(
     idx: np.ndarray, shift: np.ndarray, varp: np.ndarray, mark: np.ndarray, stamp: int,
 ) -> float:  # fmt: skip
     """W(b, s, zp, 1): the CE (or mean) over the look at (s, zp) of the best reachable
-    landing value μ' − (β/2)σ'² − c_move·d(s, c), c in R(s, zp).
+    landing value μ' − (β/2)σ'² − c_move·d(s, c), c in R(s, zp) (a refined cell beyond R, in
+    a cone wider than its L1 ball, is no landing and no branch).
     """
     n = _collect(
         mu, var, s, zp, rows, cols, off_ptr, off_di, off_dj, code, variance, sigma_new,
-        idx, shift, varp,
+        idx, shift, varp, zp,
     )  # fmt: skip
     for k in range(n):
         mark[idx[k]] = stamp
@@ -253,7 +257,7 @@ def lookahead_value(
         if push:
             n = _collect(
                 mu, var, f_s[lv], f_zp[lv], rows, cols, off_ptr, off_di, off_dj,
-                code, variance, sigma_new, idx[lv], shift[lv], varp[lv],
+                code, variance, sigma_new, idx[lv], shift[lv], varp[lv], -1,
             )  # fmt: skip
             f_n[lv] = n
             for k in range(n):

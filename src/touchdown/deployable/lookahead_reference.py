@@ -45,12 +45,16 @@ class ReferenceLookahead:
         return float(mu[c] - self.half_beta * var[c])
 
     def refined(
-        self, var: Array, s: tuple[int, int], zp: int
+        self, var: Array, s: tuple[int, int], zp: int, reach: int | None = None
     ) -> list[tuple[tuple[int, int], float]]:
-        """The cells a look at (s, zp) refines, footprint order, with their σ'²."""
+        """The cells a look at (s, zp) refines, footprint order, with their σ'² (only those
+        within L1 distance ``reach`` of s, if given).
+        """
         ptr, di, dj = self.offsets
         out = []
         for k in range(ptr[zp], ptr[zp + 1]):
+            if reach is not None and abs(int(di[k])) + abs(int(dj[k])) > reach:
+                continue
             c = (s[0] + int(di[k]), s[1] + int(dj[k]))
             if 0 <= c[0] < self.p.rows and 0 <= c[1] < self.p.cols:
                 vp = float(self.law.posterior_var(var[c], zp))
@@ -59,12 +63,14 @@ class ReferenceLookahead:
         return out
 
     def outcomes(
-        self, mu: Array, var: Array, s: tuple[int, int], zp: int, xi: Array
-    ) -> list[tuple[float, Array, Array]]:
+        self, mu: Array, var: Array, s: tuple[int, int], zp: int, xi: Array,
+        reach: int | None = None,
+    ) -> list[tuple[float, Array, Array]]:  # fmt: skip
         """(weight, μ', σ'²) for each outcome of the look at (s, zp) (one, if it refines
-        nothing; Gauss–Hermite nodes for one cell; the rows of ``xi`` for several).
+        nothing; Gauss–Hermite nodes for one cell; the rows of ``xi`` for several); with
+        ``reach``, only the refined cells within it count.
         """
-        cells = self.refined(var, s, zp)
+        cells = self.refined(var, s, zp, reach)
         if not cells:
             return [(1.0, mu, var)]
         draws: list[tuple[float, list[float]]]
@@ -84,7 +90,7 @@ class ReferenceLookahead:
     def kg(self, mu: Array, var: Array, s: tuple[int, int], zp: int, xi_kg: Array) -> float:
         """W(b, s, zp, 1): the knowledge gradient over the look at (s, zp)."""
         values, weights = [], []
-        for weight, mu2, var2 in self.outcomes(mu, var, s, zp, xi_kg):
+        for weight, mu2, var2 in self.outcomes(mu, var, s, zp, xi_kg, reach=zp):
             best = -math.inf
             for i in range(self.p.rows):
                 for j in range(self.p.cols):

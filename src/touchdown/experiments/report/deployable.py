@@ -157,7 +157,7 @@ def _paired(group: pd.DataFrame, base: str, beta: float, gap: float | None) -> p
         if policy == BOUND:  # a bound on the CE only: its mean and P1 bound nothing
             for name in ("mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi", "wins", "losses"):
                 record[name] = np.nan
-        if gap is not None and gap > 0 and policy != BOUND:
+        if gap is not None and gap > 0 and _name(str(policy)) in PLANNERS:
             record["gap_closed"] = c.ce / gap
         records.append(record)
     return pd.DataFrame(records)
@@ -182,9 +182,12 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         "## (i) Deployable planners (model §12)\n\n"
         "Policies that read only the belief, their cell and altitude (never Y), against the "
         "best paper heuristic of the regime — the heuristic of highest CE on the tuning grids "
-        "(their own base seed), paired on the evaluation grids. Under `gaussian` the bound of "
-        "model §12 (information relaxation keeping the single-cell looks) is computed on the "
-        "same worlds: no deployable policy's CE can exceed its CE but by sampling noise; "
+        "(their own base seed), paired on the evaluation grids. Under `gaussian` on the "
+        "default terrain (Y ~ N(prior, σ_noise²) per cell, the model the bound is derived in) "
+        "the bound of model §12 (information relaxation keeping the single-cell looks) is "
+        "computed on the same worlds: it bounds the expected CE of every deployable policy, "
+        "so a planner's sample CE can exceed it only by sampling noise (the paired interval "
+        "of bound − planner is the figure to cite); on a DEM it is not computed. "
         "`gap_closed` is a planner's CE gain over the heuristic as a share of the bound's. The "
         "bound bounds the CE only (it maximises the entropic utility), so it has no mean or "
         "P1. "
@@ -199,7 +202,9 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
             continue
         base = best_heuristic(_same(tuning, key), rows.beta)
         gap = None
-        if key[1] == "gaussian":
+        if key[1] == "gaussian" and key[0] == "smooth":
+            # the bound's derivation needs Y ~ N(prior, σ_noise²) per cell, §2's default
+            # terrain; a DEM's refinement is neither Gaussian nor independent (model §12)
             bound = bound_column(group, key, params)
             group = pd.concat([group, bound], ignore_index=True)
         title = _heading(key)
@@ -217,9 +222,9 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
             tables = report.out / "tables"
             tables.mkdir(parents=True, exist_ok=True)
             pd.DataFrame({"policy": [base]}).to_csv(tables / f"{stem}_base.csv", index=False)
-            ce = dict(zip(summary["policy"], summary["ce"], strict=True))
-            if BOUND in ce:
-                gap = ce[BOUND] - ce[base]
+            if BOUND in set(group["policy"]):  # paired on the worlds both hold
+                both = aligned(group, [BOUND, base])
+                gap = paired_compare(both[:, 0], both[:, 1], rows.beta).ce
             paired = _paired(group, base, rows.beta, gap)
             if not paired.empty:
                 text += f"\n\nPaired against {label(base)} (difference, 95 % interval):\n\n"

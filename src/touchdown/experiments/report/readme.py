@@ -72,8 +72,8 @@ def deployable_block(results: str | Path) -> str:
     planners = table[names.isin(_PLANNERS)].sort_values("ce", ascending=False)
     picks = [
         (base["policy"].item(), " (best heuristic on tuning grids)"),
-        (planners["policy"].iloc[0], " (best deployable planner)"),
-        ("deployable-bound", " (upper bound for every deployable planner)"),
+        (planners["policy"].iloc[0], " (best deployable planner on these grids)"),
+        ("deployable-bound", " (bounds every deployable planner's expected CE)"),
         ("oracle-exact", " (reads the truth)"),
     ]
     lines = [
@@ -86,11 +86,11 @@ def deployable_block(results: str | Path) -> str:
     indexed = table.set_index("policy")
     for policy, note in picks:
         row = indexed.loc[policy]
-        ms = "—" if pd.isna(row["ms_per_decision"]) else f"{row['ms_per_decision']:.3f}"
-        lines.append(
-            f"| {row['label']}{note} | {row['mean']:.2f} | {row['p1']:.2f} | {row['ce']:.2f} "
-            f"| {ms} |"
-        )
+        cells = [
+            "—" if pd.isna(row[name]) else f"{row[name]:.{digits}f}"
+            for name, digits in (("mean", 2), ("p1", 2), ("ce", 2), ("ms_per_decision", 3))
+        ]
+        lines.append(f"| {row['label']}{note} | " + " | ".join(cells) + " |")
     return DEPLOYABLE_START + "\n" + "\n".join(lines) + "\n" + DEPLOYABLE_END
 
 

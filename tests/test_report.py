@@ -241,6 +241,24 @@ def test_readme_headline_is_generated_from_the_committed_results() -> None:
     assert readme_block(ROOT / "README.md") == headline_block(ROOT / "docs" / "results")
 
 
+def test_readme_deployable_block_is_generated_from_the_committed_results(tmp_path: Path) -> None:
+    from touchdown.experiments.report.readme import (
+        DEPLOYABLE_END,
+        DEPLOYABLE_START,
+        deployable_block,
+    )
+
+    results = ROOT / "docs" / "results-deployable"
+    block = deployable_block(results)
+    assert readme_block(ROOT / "README.md", DEPLOYABLE_START, DEPLOYABLE_END) == block
+    assert "(best deployable planner on these grids)" in block and "Deployable bound" in block
+    readme = tmp_path / "README.md"  # the deployable folder rewrites its own block only
+    headline = headline_block(ROOT / "docs" / "results")
+    readme.write_text(f"{headline}\n\n{DEPLOYABLE_START}\n{DEPLOYABLE_END}\n")
+    assert update_readme(readme, results)
+    assert readme.read_text() == f"{headline}\n\n{block}\n"
+
+
 def test_update_readme_rewrites_only_the_block(tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     block = headline_block(ROOT / "docs" / "results")

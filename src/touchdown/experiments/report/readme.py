@@ -8,6 +8,7 @@ README can never disagree with the results it cites; a test holds the two equal.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -116,13 +117,22 @@ def readme_block(readme: str | Path, start: str = START, end: str = END) -> str:
     return text[at : text.index(end, at) + len(end)]
 
 
+def _deployable_only(results: Path) -> bool:
+    """Whether ``results`` is a run whose report is product (i) without the paper's (a): its
+    manifest's ``products`` say so (stale tables of an earlier report do not).
+    """
+    manifest = results / "experiment.json"
+    if not manifest.is_file():
+        return False
+    products = json.loads(manifest.read_text()).get("products") or []
+    return "i" in products and "a" not in products
+
+
 def update_readme(readme: str | Path, results: str | Path) -> bool:
     """Rewrite the README block ``results`` has tables for (the headline of the paper's
     products, or product (i)'s deployable block); True if it changed.
     """
-    if (Path(results) / "tables" / f"{DEPLOYABLE_TABLE}.csv").is_file() and not (
-        Path(results) / "tables" / "primary.csv"
-    ).is_file():
+    if _deployable_only(Path(results)):
         old = readme_block(readme, DEPLOYABLE_START, DEPLOYABLE_END)
         new = deployable_block(results)
     else:

@@ -155,12 +155,18 @@ def _paired(group: pd.DataFrame, base: str, beta: float, gap: float | None) -> p
             "p1_hi": c.p1_hi,
         }
         if policy == BOUND:  # a bound on the CE only: its mean and P1 bound nothing
-            for name in ("mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi", "wins", "losses"):
+            for name in ("mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi"):
                 record[name] = np.nan
+            for name in ("wins", "ties", "losses"):
+                record[name] = None
         if gap is not None and gap > 0 and _name(str(policy)) in PLANNERS:
             record["gap_closed"] = c.ce / gap
         records.append(record)
-    return pd.DataFrame(records)
+    frame = pd.DataFrame(records)
+    for name in ("wins", "ties", "losses"):
+        if name in frame:
+            frame[name] = frame[name].astype("Int64")  # counts, blank for the bound
+    return frame
 
 
 def _heading(key: tuple[str, str, float, float | None]) -> str:

@@ -81,3 +81,27 @@ def brute():
         footprint=brute_footprint,
         l1=brute_l1,
     )
+
+
+@pytest.fixture
+def lawless_sensor():
+    """A registered sensor that changes nothing and declares no predictive law of its look
+    (model §12): its name, unregistered again afterwards.
+    """
+    from touchdown.sensors import register_sensor, sensor_for
+    from touchdown.sensors.base import SENSORS
+
+    @register_sensor("lawless-test")
+    class Lawless:
+        def __init__(self, params):
+            self.params = params
+
+        def sense(self, belief, terrain, cell, z):
+            pass
+
+        def predicted_sigma(self, sigma, z):
+            return sigma
+
+    yield "lawless-test"
+    SENSORS.pop("lawless-test")
+    sensor_for.cache_clear()

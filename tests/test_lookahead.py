@@ -10,14 +10,13 @@ import pytest
 
 import touchdown as td
 from test_cli import run
-from touchdown.deployable.lookahead import LookaheadPolicy, gauss_hermite
+from touchdown.deployable.lookahead import LookaheadPolicy
 from touchdown.deployable.lookahead_reference import ReferenceLookahead
-from touchdown.deployable.predictive import look_law
+from touchdown.deployable.predictive import gauss_hermite, look_law
 from touchdown.deployable.settings import LookaheadSettings
 from touchdown.errors import TouchdownError
 from touchdown.grid import NONE, move
-from touchdown.sensors import register_sensor, sensor_for
-from touchdown.sensors.base import SENSORS
+from touchdown.sensors import sensor_for
 
 
 def noisy_belief(terrain, seed=0):
@@ -148,26 +147,11 @@ def test_same_seed_same_actions_and_the_truth_is_never_read():
     assert len(seeds) > 1  # the draws come from the policy's own stream
 
 
-def test_refused_under_a_sensor_without_predictive_law():
-    @register_sensor("sonar-test")
-    class Sonar:
-        def __init__(self, params):
-            self.params = params
-
-        def sense(self, belief, terrain, cell, z):
-            pass
-
-        def predicted_sigma(self, sigma, z):
-            return sigma
-
-    try:
-        p = td.Params(rows=5, cols=5, z0=4, z_upd=3, sensor="sonar-test")
-        t = td.make_terrain(p, seed=0, grid=0)
-        with pytest.raises(TouchdownError, match="predictive law"):
-            td.build_policy("lookahead", p, t)
-    finally:
-        SENSORS.pop("sonar-test")
-        sensor_for.cache_clear()
+def test_refused_under_a_sensor_without_predictive_law(lawless_sensor):
+    p = td.Params(rows=5, cols=5, z0=4, z_upd=3, sensor=lawless_sensor)
+    t = td.make_terrain(p, seed=0, grid=0)
+    with pytest.raises(TouchdownError, match="predictive law"):
+        td.build_policy("lookahead", p, t)
 
 
 def test_settings_are_validated_and_named():

@@ -14,8 +14,7 @@ from touchdown.deployable.pomcpow_reference import reference_search
 from touchdown.deployable.settings import POMCPOWSettings
 from touchdown.errors import TouchdownError
 from touchdown.grid import NONE, move
-from touchdown.sensors import register_sensor, sensor_for
-from touchdown.sensors.base import SENSORS
+from touchdown.sensors import sensor_for
 
 
 def sensed_belief(terrain, params, cell, down_to):
@@ -115,28 +114,13 @@ def test_episodes_take_legal_actions(sensor):
         assert r.landing_value <= td.run_episode("oracle-exact", t, p).landing_value + 1e-12
 
 
-def test_refused_in_one_line_under_a_sensor_without_predictive_law():
-    @register_sensor("sonar-pomcpow-test")
-    class Sonar:
-        def __init__(self, params):
-            self.params = params
-
-        def sense(self, belief, terrain, cell, z):
-            pass
-
-        def predicted_sigma(self, sigma, z):
-            return sigma
-
-    try:
-        p = td.Params(rows=5, cols=5, z0=4, z_upd=3, sensor="sonar-pomcpow-test")
-        with pytest.raises(TouchdownError, match="predictive law") as caught:
-            POMCPOWPolicy(p)
-        assert "\n" not in str(caught.value)
-        with pytest.raises(TouchdownError):
-            td.build_policy("pomcpow", p, td.make_terrain(p, seed=0, grid=0))
-    finally:
-        SENSORS.pop("sonar-pomcpow-test")
-        sensor_for.cache_clear()
+def test_refused_in_one_line_under_a_sensor_without_predictive_law(lawless_sensor):
+    p = td.Params(rows=5, cols=5, z0=4, z_upd=3, sensor=lawless_sensor)
+    with pytest.raises(TouchdownError, match="predictive law") as caught:
+        POMCPOWPolicy(p)
+    assert "\n" not in str(caught.value)
+    with pytest.raises(TouchdownError):
+        td.build_policy("pomcpow", p, td.make_terrain(p, seed=0, grid=0))
 
 
 def one_decision():

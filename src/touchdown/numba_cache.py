@@ -19,7 +19,9 @@ COMPILED = (
     "mcts/rng.py",
     "mcts/search.py",
     "engine/batch.py",
+    "deployable/predictive.py",
     "deployable/lookahead.py",
+    "deployable/pomcpow.py",
 )
 _STAMP = _ROOT / "__pycache__" / "compiled-sources.sha256"
 

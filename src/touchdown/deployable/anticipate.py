@@ -24,12 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import binary_dilation
 
-from touchdown.deployable.lookahead import (
-    LookaheadPolicy,
-    load_kernels,
-    lookahead_search,
-    two_look_values,
-)
+from touchdown.deployable.lookahead import LookaheadPolicy, load_kernels, two_look_values
+from touchdown.deployable.predictive import one_cell_looks
 from touchdown.deployable.settings import LookaheadSettings, _SpecLike, lookahead_settings
 from touchdown.grid import step_toward, unravel
 from touchdown.params import Params
@@ -41,10 +37,7 @@ Array = NDArray[np.float64]
 
 def single_cell_looks(params: Params) -> int:
     """The largest altitude z_a ≤ z0 such that every look at 1 … z_a sees one cell (§3)."""
-    z = 0
-    while z < params.z0 and (z + 1) * np.tan(params.theta) + 1e-9 < 1.0:
-        z += 1
-    return max(z, 1)
+    return max(one_cell_looks(params, params.z0), 1)
 
 
 def dependence(params: Params, z_a: int) -> NDArray[np.bool_]:
@@ -130,4 +123,4 @@ def build_anticipate(spec: _SpecLike, params: Params, terrain: Terrain) -> Antic
     return policy
 
 
-__all__ = ["AnticipatePolicy", "build_anticipate", "lookahead_search", "single_cell_looks"]
+__all__ = ["AnticipatePolicy", "build_anticipate", "single_cell_looks"]

@@ -49,6 +49,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from touchdown.deployable.predictive import gauss_hermite, one_cell_looks
 from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_offsets
 from touchdown.kernels import njit_plain as _njit_plain
@@ -73,11 +74,7 @@ def keep_default(params: Params) -> int:
     """The largest L ≤ z0 such that every altitude 1 … L has a one-cell footprint (§3):
     z·tan θ + 1e-9 < 1 (L = 2 at θ = π/8), at most :data:`MAX_DEFAULT_KEEP`.
     """
-    tan = math.tan(params.theta)
-    keep = 0
-    while keep < min(params.z0, MAX_DEFAULT_KEEP) and (keep + 1) * tan + 1e-9 < 1.0:
-        keep += 1
-    return keep
+    return one_cell_looks(params, min(params.z0, MAX_DEFAULT_KEEP))
 
 
 @dataclass(frozen=True)
@@ -113,12 +110,6 @@ class BoundProblem:
     def risk(self) -> float:
         """β/2 under the entropic objective (the landed cell's CE is μ − (β/2)·σ²), else 0."""
         return 0.5 * self.params.beta if self.objective == "entropic" else 0.0
-
-
-def gauss_hermite(n: int) -> tuple[Array, Array]:
-    """The n probabilists' Gauss–Hermite points and weights of E over N(0, 1) (sum 1)."""
-    x, w = np.polynomial.hermite_e.hermegauss(n)
-    return np.asarray(x, dtype=np.float64), np.asarray(w / w.sum(), dtype=np.float64)
 
 
 def footprint_cells(params: Params, z: int) -> int:

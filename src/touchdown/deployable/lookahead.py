@@ -36,7 +36,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from touchdown import kernels
-from touchdown.deployable.predictive import LAW_DESIGNED, LookLaw, look_law
+from touchdown.deployable.predictive import LookLaw, gauss_hermite, look_law, posterior_var
 from touchdown.deployable.settings import LookaheadSettings, _SpecLike, lookahead_settings
 from touchdown.grid import footprint_offsets
 from touchdown.params import Params
@@ -47,24 +47,6 @@ Array = NDArray[np.float64]
 njit_plain = kernels.njit_plain
 _move = kernels.move
 _NONE = kernels.NONE
-
-
-def gauss_hermite(nodes: int) -> tuple[Array, Array]:
-    """Probabilists' Gauss–Hermite nodes ξ_q and weights summing to 1: E[f(ξ)] ≈ Σ w_q f(ξ_q)."""
-    x, w = np.polynomial.hermite_e.hermegauss(nodes)
-    return np.ascontiguousarray(x), np.ascontiguousarray(w / w.sum())
-
-
-@njit_plain
-def _posterior_var(code: int, s2: float, sigma_new: float, var: float) -> float:
-    """σ'² after one look (:meth:`LookLaw.posterior_var` of one cell)."""
-    if code == LAW_DESIGNED:
-        return min(var, sigma_new * sigma_new)
-    if math.isinf(s2):
-        return var
-    if s2 == 0.0:
-        return 0.0
-    return var * s2 / (var + s2)
 
 
 @njit_plain
@@ -88,7 +70,7 @@ def _collect(
     j0 = s % cols
     n = 0
     s2 = variance[zp]
-    sn = sigma_new[zp]
+    sn2 = sigma_new[zp] * sigma_new[zp]
     for k in range(off_ptr[zp], off_ptr[zp + 1]):
         i = i0 + off_di[k]
         j = j0 + off_dj[k]
@@ -98,7 +80,7 @@ def _collect(
             continue
         c = i * cols + j
         v = var[c]
-        vp = _posterior_var(code, s2, sn, v)
+        vp = posterior_var(code, v, s2, sn2)
         if vp < v:
             idx[n] = c
             shift[n] = math.sqrt(v - vp)

@@ -49,7 +49,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from touchdown.deployable.predictive import LAW_DESIGNED, LookLaw, look_law
+from touchdown.deployable.predictive import LAW_DESIGNED, LookLaw, look_law, posterior_var
 from touchdown.deployable.settings import POMCPOWSettings, _SpecLike, pomcpow_settings
 from touchdown.grid import footprint_offsets
 from touchdown.kernels import NONE as _NONE
@@ -150,20 +150,6 @@ def make_problem(
     skip = np.array([bool(law.posterior_var(top, a) >= top) for a in range(params.z0 + 1)])
     c_uct = settings.exploration_constant * scale
     return Problem(mu, var, rows, cols, root, z, c_uct, ref, skip)
-
-
-@_njit_plain
-def _posterior_var(code: int, v: float, s2: float, sn2: float) -> float:
-    """σ'² after one look of variance ``s2`` (gaussian) or σ_new² = ``sn2`` (designed)
-    (:meth:`touchdown.deployable.predictive.LookLaw.posterior_var`).
-    """
-    if code == LAW_DESIGNED:
-        return min(v, sn2)
-    if s2 == np.inf:
-        return v
-    if s2 == 0.0:
-        return 0.0
-    return v * s2 / (v + s2)
 
 
 @_njit_plain
@@ -443,7 +429,7 @@ def _outcome(
         for j in range(max(cj + span_lo[k], 0), min(cj + span_hi[k], cols - 1) + 1):
             idx = base + j
             v = var[idx]
-            vn = _posterior_var(code, v, s2, sn2)
+            vn = posterior_var(code, v, s2, sn2)
             if vn < v:
                 d_cell[pool] = idx
                 d_mu[pool] = mu[idx] + np.sqrt(v - vn) * _normal_at(key, world, idx, alt)

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from touchdown.deployable.settings import PREDICTIVE_SENSORS
 from touchdown.errors import TouchdownError
+from touchdown.kernels import njit_plain
 from touchdown.params import Params
 from touchdown.sensing import sigma_after
 from touchdown.sensors import measurement_variance
@@ -60,6 +61,37 @@ class LookLaw:
         if s2 == 0.0:
             return np.zeros_like(v)
         return v * s2 / (v + s2)
+
+
+@njit_plain
+def posterior_var(code: int, var: float, s2: float, sn2: float) -> float:
+    """Compiled :meth:`LookLaw.posterior_var` of one cell: σ'² after a look of measurement
+    variance ``s2`` (gaussian) or with σ_new² = ``sn2`` (designed).
+    """
+    if code == LAW_DESIGNED:
+        return min(var, sn2)
+    if math.isinf(s2):
+        return var
+    if s2 == 0.0:
+        return 0.0
+    return var * s2 / (var + s2)
+
+
+def gauss_hermite(nodes: int) -> tuple[Array, Array]:
+    """Probabilists' Gauss–Hermite nodes ξ_q and weights summing to 1: E[f(ξ)] ≈ Σ w_q f(ξ_q)."""
+    x, w = np.polynomial.hermite_e.hermegauss(nodes)
+    return np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(w / w.sum())
+
+
+def one_cell_looks(params: Params, cap: int) -> int:
+    """The largest L ≤ ``cap`` such that every look at altitude 1 … L sees one cell (§3):
+    z·tan θ + 1e-9 < 1 (L = 2 at θ = π/8).
+    """
+    tan = math.tan(params.theta)
+    looks = 0
+    while looks < cap and (looks + 1) * tan + 1e-9 < 1.0:
+        looks += 1
+    return looks
 
 
 def look_law(params: Params, who: str = "this planner") -> LookLaw:

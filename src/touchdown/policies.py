@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from touchdown.decode import DecodePlanner
+from touchdown.deployable.settings import settings_from_spec as deployable_settings
 from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy
@@ -492,7 +493,6 @@ def _settled(spec: PolicySpec, params: Params) -> tuple[object, ...]:
     """Every setting of ``spec``, the omitted ones at the defaults its builders give them:
     the problem's α, λ_explore and β (:func:`spec_params`) and the MCTS settings of §6.
     """
-    from touchdown.deployable.settings import settings_from_spec as deployable_settings
     from touchdown.mcts.settings import settings_from_spec
 
     seen = spec_params(spec, params)

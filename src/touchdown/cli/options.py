@@ -103,7 +103,12 @@ def policy_options(fn: F) -> F:
     """Add the policy options of §9."""
     opts = [
         click.option(
-            "--policy", "policy", required=True, help="Policy name (see `touchdown policies`)."
+            "--policy",
+            "policy",
+            required=True,
+            help="Policy name or spec NAME[:key=value]... (see `touchdown policies`); "
+            "lookahead, anticipate and pomcpow read depth, z-lookahead, samples, objective, "
+            "k-obs, alpha-obs (model §12).",
         ),
         click.option(
             "--alpha",

@@ -12,7 +12,15 @@ import pytest
 
 from touchdown import Params, build_policy, make_terrain, run_episode
 
-HEAVY = ("numba", "scipy", "pandas", "matplotlib", "touchdown.mcts.search", "touchdown.sweep")
+HEAVY = (
+    "numba",
+    "scipy",
+    "pandas",
+    "matplotlib",
+    "touchdown.mcts.frozen",
+    "touchdown.mcts.blackbox",
+    "touchdown.sweep",
+)
 
 
 def _run(code: str) -> dict:
@@ -39,15 +47,15 @@ def test_building_an_mcts_policy_loads_its_kernels_before_the_first_decision():
     got = _run(
         "import json\n"
         "from touchdown import Params, make_terrain, build_policy\n"
-        "from touchdown.mcts import search\n"
+        "from touchdown.mcts import blackbox, blackbox_local, frozen\n"
         "p = Params(rows=6, cols=6, z0=4, z_upd=3)\n"
-        "before = [len(search.search_frozen.signatures),"
-        " len(search.search_blackbox_local.signatures)]\n"
+        "before = [len(frozen.search_frozen.signatures),"
+        " len(blackbox_local.search_blackbox_local.signatures)]\n"
         "build_policy('mcts-oracle', p, make_terrain(p, 0))\n"
-        "mid = len(search.search_frozen.signatures)\n"
+        "mid = len(frozen.search_frozen.signatures)\n"
         "build_policy('mcts-blackbox', p, make_terrain(p, 0))\n"
-        "after = [len(search.search_blackbox_local.signatures),"
-        " len(search.search_blackbox.signatures)]\n"
+        "after = [len(blackbox_local.search_blackbox_local.signatures),"
+        " len(blackbox.search_blackbox.signatures)]\n"
         "print(json.dumps({'before': before, 'mid': mid, 'after': after}))"
     )
     assert got["before"] == [0, 0]

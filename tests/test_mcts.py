@@ -5,7 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from touchdown import Belief, Params, Terrain, TouchdownError, make_terrain, run_episode, sense
+from touchdown import (
+    Belief,
+    Params,
+    Terrain,
+    TouchdownError,
+    kernels,
+    make_terrain,
+    run_episode,
+    sense,
+)
 from touchdown.grid import ACTIONS
 from touchdown.mcts import MCTSPolicy, MCTSSettings
 from touchdown.mcts.reference import reference_search
@@ -175,12 +184,13 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
     # the paper-size descent, where the lazy kernel's shortcuts (rollout memo above z_upd,
     # cached footprint bests, bounded target search) all fire; the eager kernel senses and
     # restores the belief cell by cell
-    from touchdown.mcts import search
+    from touchdown.mcts import blackbox, blackbox_local
+    from touchdown.mcts import policies as mcts_policies
 
     params = Params()
     terrain = make_terrain(params, 0, 3)
     policy = MCTSPolicy("blackbox", params, terrain, MCTSSettings(rollout_score=rollout_score))
-    lazy, eager = search.search_blackbox_local, search.search_blackbox
+    lazy, eager = blackbox_local.search_blackbox_local, blackbox.search_blackbox
     belief = Belief.initial(terrain, params)
     cell = params.start_cell
     for z in range(params.z0, 0, -1):
@@ -190,10 +200,10 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
             result = policy.search(belief, cell, z)
             # the same call forced onto the eager kernel (it takes spans but no offsets or cache)
             monkeypatch.setattr(
-                search, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
+                mcts_policies, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
             )
             forced = policy.search(belief, cell, z)
-            monkeypatch.setattr(search, "search_blackbox_local", lazy)
+            monkeypatch.setattr(mcts_policies, "search_blackbox_local", lazy)
             assert forced.action == result.action
             np.testing.assert_array_equal(forced.visits, result.visits)
             np.testing.assert_array_equal(forced.q, result.q)
@@ -204,10 +214,10 @@ def test_lazy_blackbox_kernel_equals_the_eager_one_on_the_default_grid(rollout_s
 def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
     # few iterations on a 16 x 13 grid: the memos are open-addressing tables sized to the
     # search (not dense (z + 1)·rows·cols arrays), and the results are the reference's
-    from touchdown.mcts import search
+    from touchdown.mcts import memo
 
     params = Params(rows=16, cols=13, z0=9, z_upd=7, k=4.0)
-    assert search._table_size(31 * 10, 10 * 16 * 13) < 10 * 16 * 13  # hashed, not dense
+    assert memo.table_size(31 * 10, 10 * 16 * 13) < 10 * 16 * 13  # hashed, not dense
     terrain = make_terrain(params, 5, 0)
     settings = MCTSSettings(iterations=30)
     policy = MCTSPolicy(variant, params, terrain, settings)
@@ -219,7 +229,7 @@ def test_hashed_memos_match_reference_on_a_grid_larger_than_the_search(variant):
 def test_lazy_root_order_is_the_stable_sort():
     # the heap of _root_scores popped by _nth_best gives argsort(−score, stable) exactly:
     # integer scores (many ties, ties by index), −inf and NaN cells, reads in any order
-    from touchdown.mcts import search
+    from touchdown.mcts import world
 
     rng = np.random.default_rng(11)
     for trial in range(200):
@@ -229,11 +239,11 @@ def test_lazy_root_order_is_the_stable_sort():
         if trial % 5 == 0:
             mu[rng.random(n) < 0.1] = np.nan  # NaN scores last, by index, as numpy sorts
         sigma = np.full(n, 2.0)
-        score, heap, order, state = search._root_scores(search.KIND_MEAN, mu, sigma, 0.0, 0.25)
+        score, heap, order, state = world.root_scores(kernels.KIND_MEAN, mu, sigma, 0.0, 0.25)
         expected = np.argsort(-score, kind="mergesort")
         reads = rng.permutation(n)[: int(rng.integers(1, n + 1))]
         for k in reads:
-            assert search._nth_best(score, heap, order, state, int(k)) == expected[k], trial
+            assert world.nth_best(score, heap, order, state, int(k)) == expected[k], trial
         assert state[0] == max(reads) + 1  # the heap was popped only as far as was read
 
 
@@ -242,7 +252,7 @@ def test_rise_bound_covers_every_cells_rise(kind):
     # _rise_bounds against the per-cell maximum of score − root score over the altitudes at
     # and above alt, on sensed (non-pristine) beliefs, true and drawn worlds
     from touchdown import kernels
-    from touchdown.mcts import search
+    from touchdown.mcts import blackbox_local
 
     rng = np.random.default_rng(12)
     code = kernels.SCORE_KINDS[kind]
@@ -264,11 +274,11 @@ def test_rise_bound_covers_every_cells_rise(kind):
             ]
         )
         for sampled in (False, True):
-            rise = search._rise_bounds(
+            rise = blackbox_local._rise_bounds(
                 code, mu0, sigma0, prior, refinement, root, weight, sigma_new, skip, z, sampled,
                 coef, 0.25,
             )  # fmt: skip
-            delta = mu0 + sigma0 * search.NORMAL_MAX - prior if sampled else refinement
+            delta = mu0 + sigma0 * blackbox_local.NORMAL_MAX - prior if sampled else refinement
             exact = 0.0
             for a in range(z - 1, 0, -1):
                 if not skip[a]:
@@ -285,7 +295,6 @@ def test_rise_bound_covers_every_cells_rise(kind):
 def test_bounded_rollout_target_is_the_plain_scan():
     # the row-bounded target search of search_frozen against the plain diamond scan, with
     # integer scores (many ties), −inf and NaN cells, λ = 0 and λ > 0
-    from touchdown.mcts import search
 
     rng = np.random.default_rng(8)
     for trial in range(300):
@@ -299,7 +308,7 @@ def test_bounded_rollout_target_is_the_plain_scan():
         root = int(rng.integers(0, rows * cols))
         z = int(rng.integers(1, 30))
         lam = float(rng.choice([0.0, 0.01, 0.5]))
-        row_max = search._row_bounds(score, root, z, rows, cols)
+        row_max = kernels.row_bounds(score, root, z, rows, cols)
         for _ in range(5):
             # a state reachable from the root: within L1 z − alt of it
             alt = int(rng.integers(1, z + 1))
@@ -308,8 +317,8 @@ def test_bounded_rollout_target_is_the_plain_scan():
             di = int(rng.integers(-budget, budget + 1))
             dj = int(rng.integers(-(budget - abs(di)), budget - abs(di) + 1))
             cell = min(max(ri + di, 0), rows - 1) * cols + min(max(rj + dj, 0), cols - 1)
-            expected = search._frozen_target(score, cell, alt, rows, cols, lam)
-            got = search._bounded_target(score, row_max, cell, alt, rows, cols, lam)
+            expected = kernels.frozen_target(score, cell, alt, rows, cols, lam)
+            got = kernels.bounded_target(score, row_max, cell, alt, rows, cols, lam)
             assert got == expected, (trial, rows, cols, root, z, cell, alt, lam)
 
 

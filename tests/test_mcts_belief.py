@@ -190,12 +190,13 @@ def test_policy_seed_is_refused_where_it_does_not_apply_or_is_negative():
 def test_lazy_belief_kernel_equals_the_eager_one_on_the_default_grid(rollout_score, monkeypatch):
     """On the paper-size descent the lazy-tagged sampling search (footprint bounds, bounded
     target search) gives exactly the general kernel's actions, visits and Q."""
-    from touchdown.mcts import search
+    from touchdown.mcts import blackbox, blackbox_local
+    from touchdown.mcts import policies as mcts_policies
 
     params = td.Params()
     terrain = td.make_terrain(params, 0, 3)
     settings = MCTSSettings(rollout_score=rollout_score, seed=5)
-    lazy, eager = search.search_blackbox_local, search.search_blackbox
+    lazy, eager = blackbox_local.search_blackbox_local, blackbox.search_blackbox
     belief = td.Belief.initial(terrain, params)
     cell = params.start_cell
     for z in range(params.z0, 0, -1):
@@ -205,10 +206,10 @@ def test_lazy_belief_kernel_equals_the_eager_one_on_the_default_grid(rollout_sco
             assert policy._lazy_belief(belief.sigma.ravel(), z, *params.shape)
             result = policy.search(belief, cell, z)
             monkeypatch.setattr(
-                search, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
+                mcts_policies, "search_blackbox_local", lambda *a: eager(*a[:16], *a[19:26], a[-1])
             )
             forced = MCTSPolicy("belief", params, terrain, settings).search(belief, cell, z)
-            monkeypatch.setattr(search, "search_blackbox_local", lazy)
+            monkeypatch.setattr(mcts_policies, "search_blackbox_local", lazy)
             assert forced.action == result.action
             np.testing.assert_array_equal(forced.visits, result.visits)
             np.testing.assert_array_equal(forced.q, result.q)

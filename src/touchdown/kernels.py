@@ -1,9 +1,10 @@
 """Compiled pieces shared by every numba kernel: motion, step-toward, cell scores, sums.
 
-One module so that the MCTS search (:mod:`touchdown.mcts.search`) and the batched episode
-engine (:mod:`touchdown.engine.batch`) move, step and score exactly alike. Cells are row-major
-flat indices. Each piece has a plain twin in the model (:mod:`touchdown.grid`,
-:mod:`touchdown.scores`, numpy's ``ndarray.sum``) that a test holds it equal to.
+One module so that the MCTS searches (:mod:`touchdown.mcts.frozen` and the others on
+:mod:`touchdown.mcts.tree`) and the batched episode engine (:mod:`touchdown.engine.batch`)
+move, step and score exactly alike. Cells are row-major flat indices. Each piece has a plain
+twin in the model (:mod:`touchdown.grid`, :mod:`touchdown.scores`, numpy's ``ndarray.sum``)
+that a test holds it equal to.
 """
 
 from __future__ import annotations

@@ -17,7 +17,12 @@ _ROOT = Path(__file__).resolve().parent
 COMPILED = (
     "kernels.py",
     "mcts/rng.py",
-    "mcts/search.py",
+    "mcts/tree.py",
+    "mcts/memo.py",
+    "mcts/world.py",
+    "mcts/frozen.py",
+    "mcts/blackbox.py",
+    "mcts/blackbox_local.py",
     "engine/batch.py",
     "deployable/predictive.py",
     "deployable/lookahead.py",

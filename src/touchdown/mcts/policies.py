@@ -10,8 +10,11 @@ from numpy.typing import NDArray
 from touchdown import kernels
 from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_offsets, l1_window, reachable_mask, reachable_window
-from touchdown.mcts import search
+from touchdown.mcts.blackbox import search_blackbox
+from touchdown.mcts.blackbox_local import search_blackbox_local
+from touchdown.mcts.frozen import search_frozen
 from touchdown.mcts.settings import VARIANTS, MCTSSettings, _SpecLike, settings_from_spec
+from touchdown.mcts.world import World
 from touchdown.params import Params
 from touchdown.scores import BUILTIN_SCORES, get_score
 from touchdown.sensing import Belief, schedule, sigma_after
@@ -180,17 +183,18 @@ class MCTSPolicy:
         self._fb_val = np.zeros(n_keys, dtype=np.float64)
 
     def _lazy_belief(self, sigma: Array, z: int, rows: int, cols: int) -> bool:
-        """Whether :func:`search.search_blackbox_local` applies: a cell-local score, and every
-        footprint sensed at a simulated altitude alt < z ends at σ = σ_new(alt) exactly (σ0 is
-        nowhere below σ_new(alt) and σ_new does not rise as alt falls; the mean ignores σ).
+        """Whether :func:`touchdown.mcts.blackbox_local.search_blackbox_local` applies: a cell-local
+        score, and every footprint sensed at a simulated altitude alt < z ends at σ = σ_new(alt)
+        exactly (σ0 is nowhere below σ_new(alt) and σ_new does not rise as alt falls; the mean
+        ignores σ).
         """
         if self._gaussian:
             return False  # the lazy belief assumes the designed looks
-        if self._kind not in (search.KIND_MEAN, search.KIND_LINEAR, search.KIND_ENTROPIC_CELL):
+        if self._kind not in (kernels.KIND_MEAN, kernels.KIND_LINEAR, kernels.KIND_ENTROPIC_CELL):
             return False
         if self._fb_idx.shape[0] != (self.params.z0 + 1) * rows * cols:
             return False
-        if self._kind == search.KIND_MEAN or z <= 1:
+        if self._kind == kernels.KIND_MEAN or z <= 1:
             return True
         sim = self._sigma_new[1:z]
         return bool(np.all(np.diff(sim) >= 0.0)) and bool(sigma.min() >= sim.max())
@@ -218,15 +222,15 @@ class MCTSPolicy:
             score_args = (self._kind, self._coef, 0.5 * p.beta)
             footprints = (self._off_ptr, self._off_di, self._off_dj)
             key = int(self._rng.integers(0, 2**62)) if self._sampled or self._gaussian else 0
-            world = search._World(self._sampled, self._gaussian, key, self._variance)
+            world = World(self._sampled, self._gaussian, key, self._variance)
             self.last_key = key
             if self._lazy_belief(sigma, z, rows, cols):
-                action, q, n = search.search_blackbox_local(
+                action, q, n = search_blackbox_local(
                     *common, *args, *score_args, *footprints, *self._spans,
                     self._weight, self._sigma_new, skip, self._fb_idx, self._fb_val, world,
                 )  # fmt: skip
             else:
-                action, q, n = search.search_blackbox(
+                action, q, n = search_blackbox(
                     *common, *args, *score_args, *self._spans,
                     self._weight, self._sigma_new, skip, world,
                 )  # fmt: skip
@@ -235,7 +239,7 @@ class MCTSPolicy:
                 score = self._truth
             else:
                 score = self._frozen_score(belief, cell, z)
-            action, q, n = search.search_frozen(score, score, rows, cols, root, z, *args)
+            action, q, n = search_frozen(score, score, rows, cols, root, z, *args)
         return SearchResult(int(action), q, n)
 
     def _frozen_score(self, belief: Belief, cell: tuple[int, int], z: int) -> Array:

@@ -234,6 +234,26 @@ def row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> np
     return out
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def bounded_rows(
+    row_bound: np.ndarray, ci: int, alt: int, rows: int, lam: float
+) -> tuple[int, int, int]:
+    """The rows ``i0 … i1`` of R(cell, alt) for a cell in row ``ci``, and the row whose bound
+    ``row_bound[i] − λ·|i − ci|`` is highest (the first such, else ``ci``): the row a bounded
+    argmax scans first, so that its best so far skips most other rows.
+    """
+    i0 = max(ci - alt, 0)
+    i1 = min(ci + alt, rows - 1)
+    seed = ci
+    seed_bound = -np.inf
+    for i in range(i0, i1 + 1):
+        b = row_bound[i] - lam * float(abs(i - ci))
+        if b > seed_bound:
+            seed_bound = b
+            seed = i
+    return i0, i1, seed
+
+
 @njit_plain
 def bounded_target(
     score: np.ndarray, row_max: np.ndarray, cell: int, alt: int, rows: int, cols: int, lam: float
@@ -245,15 +265,7 @@ def bounded_target(
     """
     ci = cell // cols
     cj = cell % cols
-    i0 = max(ci - alt, 0)
-    i1 = min(ci + alt, rows - 1)
-    seed = ci
-    seed_bound = -np.inf
-    for i in range(i0, i1 + 1):
-        b = row_max[i] - lam * float(abs(i - ci))
-        if b > seed_bound:
-            seed_bound = b
-            seed = i
+    i0, i1, seed = bounded_rows(row_max, ci, alt, rows, lam)
     best = -np.inf
     target = cell
     for i in (seed, -1):

@@ -53,6 +53,7 @@ from touchdown.deployable.predictive import LAW_DESIGNED, LookLaw, look_law, pos
 from touchdown.deployable.settings import POMCPOWSettings, _SpecLike, pomcpow_settings
 from touchdown.grid import footprint_offsets
 from touchdown.kernels import NONE as _NONE
+from touchdown.kernels import bounded_rows as _bounded_rows
 from touchdown.kernels import move as _move
 from touchdown.kernels import njit_plain as _njit_plain
 from touchdown.kernels import njit_vector as _njit_vector
@@ -181,15 +182,7 @@ def _bounded_target(
     """
     ci = cell // cols
     cj = cell % cols
-    i0 = max(ci - alt, 0)
-    i1 = min(ci + alt, rows - 1)
-    seed = ci
-    seed_bound = -np.inf
-    for i in range(i0, i1 + 1):
-        b = row_ub[i] - lam * float(abs(i - ci))
-        if b > seed_bound:
-            seed_bound = b
-            seed = i
+    i0, i1, seed = _bounded_rows(row_ub, ci, alt, rows, lam)
     best = -np.inf
     target = cell
     for r in (seed, -1):

@@ -234,7 +234,7 @@ def row_bounds(score: np.ndarray, root: int, z: int, rows: int, cols: int) -> np
     return out
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@cast(Any, njit)(cache=True, inline="always", _nrt=False)
 def bounded_rows(
     row_bound: np.ndarray, ci: int, alt: int, rows: int, lam: float
 ) -> tuple[int, int, int]:

@@ -46,9 +46,10 @@ for text in ("mean", "cvar:alpha=0.25"):
     record = run_episode(spec, terrain, run_params)
     records[spec.label] = record
     print(f"{spec.label:>12}: landed at {record.landing_cell}, value {record.landing_value:.2f}")
-    assert record.landing_value <= float(terrain.truth.max())
-# On this DEM the risk-averse CVaR lands on a safer pad than the mean-targeting policy.
-assert records["CVaR 0.25"].landing_value > records["Mean"].landing_value
+    assert record.landing_value <= float(terrain.truth[record.landing_cell])  # v = Y − c·moves
+# Which of the two lands better on one DEM is luck; over many DEMs it is product (h)'s question.
+best = max(records, key=lambda label: records[label].landing_value)
+print(f"better on this DEM: {best}")
 
 # 6. Plot: the DEM's hillshade with both paths, and the landing-value map.
 fig = Figure(figsize=(10, 4.8), layout="constrained")

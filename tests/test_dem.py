@@ -8,13 +8,12 @@ import pandas as pd
 import pytest
 import rasterio
 from rasterio.transform import Affine, from_origin
-from scipy import integrate, stats
+from scipy import stats
 
 from touchdown.cli import main
-from touchdown.dem.craters import sample_crater_diameters
+from touchdown.dem import powerlaw
 from touchdown.dem.hazard import assess
 from touchdown.dem.report import autocorrelation, physical_product
-from touchdown.dem.rocks import rock_q, sample_rock_diameters
 from touchdown.dem.value import landing_value
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import parse_experiment
@@ -70,7 +69,7 @@ def test_box_rock_gives_its_height_in_the_covering_cell_only():
 def test_crater_diameters_follow_the_cumulative_power_law():
     rng = np.random.default_rng(1)
     b, lo, hi = 2.0, 2.0, 40.0
-    d = sample_crater_diameters(rng, 4000, b, lo, hi)
+    d = powerlaw.sample(rng, 4000, b, lo, hi)
 
     def cdf(x):  # N(D) = a D^-b truncated to [lo, hi]
         return (lo**-b - np.clip(x, lo, hi) ** -b) / (lo**-b - hi**-b)
@@ -80,23 +79,22 @@ def test_crater_diameters_follow_the_cumulative_power_law():
     assert stats.kstest(d, wrong).pvalue < 1e-6
 
 
-def test_rock_diameters_follow_golombek_rapp():
-    rng = np.random.default_rng(2)
-    k, lo, hi = 0.03, 0.2, 2.0
-    d = sample_rock_diameters(rng, 4000, k, lo, hi)
-    q = rock_q(k)
+def test_rock_diameters_follow_the_lunar_power_law():
+    from touchdown.dem.lunar import LunarParams
+    from touchdown.dem.rocks import draw_rocks
 
-    def density(x):  # rocks per m^2 per m of diameter: -F'(D) / (pi D^2 / 4)
-        return k * q * np.exp(-q * x) / (np.pi * x**2 / 4)
+    lunar = LunarParams()
+    b, lo, hi = lunar.rock_exponent, lunar.rock_d_min_m, lunar.rock_d_max_m
+    rocks = draw_rocks(np.random.default_rng(2), (400.0, 400.0), lunar.rock_coefficient, b, lo,
+                       hi, 0.5)  # fmt: skip
 
-    total = integrate.quad(density, lo, hi)[0]
+    def cdf(x):  # N(D) = K D^-b truncated to [lo, hi]
+        return (lo**-b - np.clip(x, lo, hi) ** -b) / (lo**-b - hi**-b)
 
-    def cdf(x):
-        return np.array([integrate.quad(density, lo, v)[0] / total for v in np.atleast_1d(x)])
-
-    assert stats.kstest(d, cdf).pvalue > 0.01
-    other = sample_rock_diameters(np.random.default_rng(2), 4000, 0.3, lo, hi)
-    assert stats.kstest(other, cdf).pvalue < 1e-6
+    assert len(rocks.diameters) > 2000
+    assert stats.kstest(rocks.diameters, cdf).pvalue > 0.01
+    flatter = lambda x: (lo**-1.5 - np.clip(x, lo, hi) ** -1.5) / (lo**-1.5 - hi**-1.5)  # noqa: E731
+    assert stats.kstest(rocks.diameters, flatter).pvalue < 1e-6
 
 
 def per_cell_reference(dem, pixel, cell, pad):
@@ -297,7 +295,7 @@ def test_a_sweep_draws_a_lunar_grid_once_for_every_regime_and_keeps_its_maps(mon
         (SMALL.with_(rows=SMALL.rows + 2), 4, 1, {}),
         (SMALL, 5, 1, {}),
         (SMALL, 4, 2, {}),
-        (SMALL, 4, 1, {"rock_abundance": 0.0}),
+        (SMALL, 4, 1, {"rock_coefficient": 0.0}),
     ):
         other = sweep.drawn_terrain(params, seed, grid, "lunar", options)
         assert not np.array_equal(other.prior, first.prior)
@@ -513,6 +511,7 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
         {
             "name": "phys",
             "params": {"rows": 8, "cols": 8, "z0": 8, "z_upd": 6},
+            "products": ["h", "studies"],  # not the paper's setup: (h) only when asked for
             "study": [
                 {
                     "name": "physical",
@@ -520,7 +519,7 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
                     "k": [15],
                     "sensors": ["designed", "gaussian"],
                     "terrain": "lunar",
-                    "terrain_params": {"rock_abundance": 0.05},
+                    "terrain_params": {"rock_coefficient": 0.001},
                     "policies": ["mean", "oracle-exact"],
                 }
             ],
@@ -532,9 +531,9 @@ def test_a_lunar_study_runs_through_the_experiment_engine(tmp_path):
     run_experiment(exp, tmp_path / "out", workers=1, executor="serial")
     rows = load_episodes(tmp_path / "out")
     # the rows name the generator with its parameters: not the same world as plain lunar
-    assert set(rows["terrain"]) == {"lunar(rock_abundance=0.05)"}
+    assert set(rows["terrain"]) == {"lunar(rock_coefficient=0.001)"}
     assert set(rows["sensor"]) == {"designed", "gaussian"}
-    drawn = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.05)
+    drawn = make_terrain(exp.params, 0, 1, generator="lunar", rock_coefficient=0.001)
     one = rows[(rows.grid == 1) & (rows.policy == "oracle-exact")]
     assert np.allclose(one["sigma_noise"], drawn.sigma_noise)
     assert np.allclose(one["landing_value"], one["oracle_value"])
@@ -556,7 +555,7 @@ def test_terrain_labels_read_back():
     from touchdown.sweep import episode_rows
     from touchdown.terrain import parse_terrain_label, terrain_label
 
-    for options in ({}, {"rock_abundance": 0.05}, {"hurst": 0.7, "cell_m": 4}):
+    for options in ({}, {"rock_coefficient": 0.001}, {"hurst": 0.7, "cell_m": 4}):
         label = terrain_label("lunar", options.items())
         assert parse_terrain_label(label) == ("lunar", options)
     for bad in ("lunar(rock=", "lunar(a=1)(b=2)", "lunar(**{'a': 1})", "lunar(1)"):
@@ -565,8 +564,8 @@ def test_terrain_labels_read_back():
     # the one sweep function labels its rows, as the experiment runner stores them
     params = Params(rows=8, cols=8, z0=8, z_upd=6)
     rows = episode_rows(params, [PolicySpec.parse("mean")], 0, [0], terrain="lunar",
-                        terrain_options={"rock_abundance": 0.2})  # fmt: skip
-    assert rows[0]["terrain"] == "lunar(rock_abundance=0.2)"
+                        terrain_options={"rock_coefficient": 0.003})  # fmt: skip
+    assert rows[0]["terrain"] == "lunar(rock_coefficient=0.003)"
 
 
 def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
@@ -579,20 +578,21 @@ def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
         {
             "name": "phys",
             "params": {"rows": 8, "cols": 8, "z0": 8, "z_upd": 6},
+            "products": ["h", "studies"],  # not the paper's setup: (h) only when asked for
             "study": [
                 {**study, "name": "plain"},
-                {**study, "name": "rocky", "terrain_params": {"rock_abundance": 0.2}},
+                {**study, "name": "rocky", "terrain_params": {"rock_coefficient": 0.003}},
             ],
         },
         "t",
     )
     run_experiment(exp, tmp_path, workers=1, executor="serial", progress=False)
     rows = load_results(tmp_path)
-    assert sorted(set(rows["terrain"])) == ["lunar", "lunar(rock_abundance=0.2)"]
+    assert sorted(set(rows["terrain"])) == ["lunar", "lunar(rock_coefficient=0.003)"]
     table = summarize(rows)  # one group per terrain (σ_noise is each grid's), none dropped
-    assert table["terrain"].tolist() == ["lunar", "lunar(rock_abundance=0.2)"]
+    assert table["terrain"].tolist() == ["lunar", "lunar(rock_coefficient=0.003)"]
     assert "sigma_noise" not in table and table["n"].tolist() == [2, 2]
-    rocky = make_terrain(exp.params, 0, 1, generator="lunar", rock_abundance=0.2)
+    rocky = make_terrain(exp.params, 0, 1, generator="lunar", rock_coefficient=0.003)
     mine = rows[(rows["study"] == "rocky") & (rows["grid"] == 1)]
     assert np.allclose(mine["sigma_noise"], rocky.sigma_noise)
     # by σ_noise too, a lunar grid's own σ_noise is not a regime
@@ -604,11 +604,11 @@ def test_lunar_studies_under_other_parameters_are_other_worlds(tmp_path):
     pd.testing.assert_frame_equal(load_results(tmp_path), rows)
     write_report(tmp_path)  # product (h) regenerates each terrain with its own parameters
     physical = pd.read_csv(tmp_path / "tables" / "physical.csv")
-    assert sorted(set(physical["terrain"])) == ["lunar", "lunar(rock_abundance=0.2)"]
+    assert sorted(set(physical["terrain"])) == ["lunar", "lunar(rock_coefficient=0.003)"]
     assert physical["grids"].tolist() == [2, 2]
     stats = pd.read_csv(tmp_path / "tables" / "physical_refinement.csv")
     drawn = [make_terrain(exp.params, 0, g, generator="lunar", **options) for g in (0, 1)
-             for options in ({}, {"rock_abundance": 0.2})]  # fmt: skip
+             for options in ({}, {"rock_coefficient": 0.003})]  # fmt: skip
     assert stats["terrains"].iloc[0] == 4
     assert stats["std (σ_noise) mean"].iloc[0] == pytest.approx(
         np.mean([t.refinement.std() for t in drawn])
@@ -670,14 +670,14 @@ def test_orbital_view_is_block_means_interpolated_bilinearly():
 
 def test_large_features_stamped_one_by_one_match_the_grouped_stamp(monkeypatch):
     from touchdown.dem import stamp as stamp_module
-    from touchdown.dem.craters import CRATER_REACH, crater_profile
+    from touchdown.dem.craters import Craters
+    from touchdown.dem.degradation import CRATER_REACH
 
     rng = np.random.default_rng(4)
     centres = rng.random((40, 2)) * 30.0
     diameters = rng.uniform(0.5, 12.0, 40)
-
-    def profile(s, d):
-        return crater_profile(s, d, 0.2, 0.04)
+    craters = Craters(centres, diameters, np.full(40, 0.2), rng.uniform(0.0, 0.03, 40))
+    profile = craters.height
 
     def run_with(limit, combine):
         monkeypatch.setattr(stamp_module, "_LARGE_HALF", limit)

@@ -7,8 +7,10 @@ registry (model §2); a GeoTIFF DEM becomes a terrain the same way. User documen
 The pieces are separate on purpose:
 
 - a DEM: :mod:`touchdown.dem.surface` (fractal base), :mod:`touchdown.dem.craters`,
-  :mod:`touchdown.dem.rocks` (populations, stamped by :mod:`touchdown.dem.stamp`), or a file
-  through :mod:`touchdown.dem.geotiff`;
+  :mod:`touchdown.dem.rocks` (populations drawn by :mod:`touchdown.dem.powerlaw`, stamped by
+  :mod:`touchdown.dem.stamp`; a crater's fresh shape is :mod:`touchdown.dem.crater_shape`, its
+  degradation :mod:`touchdown.dem.degradation`), or a file through
+  :mod:`touchdown.dem.geotiff`;
 - its assessment: :mod:`touchdown.dem.hazard`;
 - the value mapping: :mod:`touchdown.dem.value` (a registry, like the scores);
 - DEM → terrain: :mod:`touchdown.dem.build`; the ``lunar`` generator and its parameters:

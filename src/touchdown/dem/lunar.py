@@ -18,14 +18,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.dem.build import HazardSettings, terrain_from_dem
-from touchdown.dem.craters import add_craters
-from touchdown.dem.rocks import add_rocks
+from touchdown.dem.craters import add_craters, draw_craters
+from touchdown.dem.rocks import add_rocks, draw_rocks
 from touchdown.dem.surface import fractal_surface
 from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
 from touchdown.terrain import Terrain, register_generator
 
 Array = NDArray[np.float64]
+#: Parameters whose ``None`` means "derived" (pad = cell; fresh d/D by size).
+_OPTIONAL = ("pad_m", "crater_depth_ratio")
 
 
 @dataclass(frozen=True)
@@ -48,9 +50,15 @@ class LunarParams:
         crater_exponent: Slope b of the cumulative crater size-frequency distribution.
         crater_d_min_m: Smallest crater diameter drawn (metres).
         crater_d_max_m: Largest crater diameter drawn (metres).
-        crater_depth_ratio: Rim-to-floor depth of a fresh simple crater over its diameter.
-        crater_rim_ratio: Rim height over the surroundings, over the diameter.
-        rock_abundance: Golombek–Rapp total rock abundance k (fraction of area covered).
+        crater_depth_ratio: Fresh rim-to-floor depth over diameter of every crater; ``None``
+            means by size (Stopar et al. 2017, :mod:`touchdown.dem.crater_shape`).
+        crater_visible_fraction: A crater is counted (belongs to the equilibrium population)
+            until diffusion has reduced its depth to this fraction of fresh; in [0.1, 1], and
+            1 makes every crater fresh (:mod:`touchdown.dem.degradation`).
+        angle_of_repose_deg: No fresh wall is steeper: fresh d/D ≤ tan(angle) / 4 (degrees).
+        rock_coefficient: Rocks of diameter ≥ 1 m per square metre (K of N(D) = K·D^−b; the
+            lunar design environment's 3.0e-4, :mod:`touchdown.dem.rocks`).
+        rock_exponent: Slope b of the cumulative rock size-frequency distribution.
         rock_d_min_m: Smallest rock diameter drawn (metres).
         rock_d_max_m: Largest rock diameter drawn (metres).
         rock_height_ratio: Rock height over its diameter.
@@ -71,9 +79,11 @@ class LunarParams:
     crater_exponent: float = 2.0
     crater_d_min_m: float = 2.0
     crater_d_max_m: float = 40.0
-    crater_depth_ratio: float = 0.2
-    crater_rim_ratio: float = 0.04
-    rock_abundance: float = 0.03
+    crater_depth_ratio: float | None = None
+    crater_visible_fraction: float = 0.2
+    angle_of_repose_deg: float = 32.0
+    rock_coefficient: float = 3.0e-4
+    rock_exponent: float = 2.482
     rock_d_min_m: float = 0.2
     rock_d_max_m: float = 2.0
     rock_height_ratio: float = 0.5
@@ -84,7 +94,7 @@ class LunarParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "value" or (f.name == "pad_m" and value is None):
+            if f.name == "value" or (f.name in _OPTIONAL and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise TouchdownError(f"lunar terrain: {f.name} must be a number, got {value!r}")
@@ -100,6 +110,8 @@ class LunarParams:
             "crater_d_min_m",
             "rock_d_min_m",
             "crater_exponent",
+            "rock_exponent",
+            "angle_of_repose_deg",
             "slope_max_deg",
             "roughness_max_m",
         ):
@@ -111,8 +123,15 @@ class LunarParams:
             raise TouchdownError("lunar terrain: crater_d_max_m must exceed crater_d_min_m")
         if self.rock_d_max_m <= self.rock_d_min_m:
             raise TouchdownError("lunar terrain: rock_d_max_m must exceed rock_d_min_m")
-        if self.rock_abundance >= 1:
-            raise TouchdownError("lunar terrain: rock_abundance must be < 1")
+        if not 0.1 <= self.crater_visible_fraction <= 1:
+            raise TouchdownError(
+                "lunar terrain: crater_visible_fraction must be in [0.1, 1], "
+                f"got {self.crater_visible_fraction}"
+            )
+        if self.angle_of_repose_deg >= 90:
+            raise TouchdownError("lunar terrain: angle_of_repose_deg must be < 90")
+        if self.crater_depth_ratio is not None and not 0 < self.crater_depth_ratio <= 1:
+            raise TouchdownError("lunar terrain: crater_depth_ratio must be in (0, 1]")
         if self.orbital_gsd_m < self.pixel_m:
             raise TouchdownError(
                 f"lunar terrain: orbital_gsd_m ({self.orbital_gsd_m:g}) must be at least "
@@ -152,29 +171,32 @@ class LunarParams:
 def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> Array:
     """The synthetic DEM (metres) of one grid: fractal base, then craters, then rocks."""
     shape = lunar.dem_shape(params)
-    extent = float(np.sqrt(shape[0] * shape[1])) * lunar.pixel_m
-    rms = lunar.rms_height_m * (extent / lunar.rms_baseline_m) ** lunar.hurst
+    extent = (shape[0] * lunar.pixel_m, shape[1] * lunar.pixel_m)
+    side = float(np.sqrt(shape[0] * shape[1])) * lunar.pixel_m
+    rms = lunar.rms_height_m * (side / lunar.rms_baseline_m) ** lunar.hurst
     dem = fractal_surface(rng, shape, rms, lunar.hurst)
-    add_craters(
-        dem,
+    craters = draw_craters(
         rng,
-        lunar.pixel_m,
+        extent,
         lunar.crater_coefficient,
         lunar.crater_exponent,
         lunar.crater_d_min_m,
         lunar.crater_d_max_m,
+        lunar.angle_of_repose_deg,
+        lunar.crater_visible_fraction,
         lunar.crater_depth_ratio,
-        lunar.crater_rim_ratio,
     )
-    add_rocks(
-        dem,
+    add_craters(dem, lunar.pixel_m, craters)
+    rocks = draw_rocks(
         rng,
-        lunar.pixel_m,
-        lunar.rock_abundance,
+        extent,
+        lunar.rock_coefficient,
+        lunar.rock_exponent,
         lunar.rock_d_min_m,
         lunar.rock_d_max_m,
         lunar.rock_height_ratio,
     )
+    add_rocks(dem, lunar.pixel_m, rocks)
     return dem
 
 

@@ -1,91 +1,73 @@
-"""Rocks: the Golombek–Rapp cumulative fractional-area model and half-ellipsoid rocks.
+"""Rocks: the lunar cumulative size-frequency distribution and half-ellipsoid rocks.
 
-Golombek & Rapp (1997): the fraction of the surface covered by rocks of diameter ≥ D is
-F(D) = k·exp(−q(k)·D), with q(k) = 1.79 + 0.152 / k and k the total rock abundance
-(fraction of area covered). The number of rocks per square metre with diameter in
-[D, D + dD] is −F'(D) / (π D² / 4) dD, so the cumulative number density is
-N(D) = ∫_D^∞ k q e^(−q x) / (π x² / 4) dx. On an area A the number of rocks with
-d_min ≤ D < d_max is Poisson with mean A·(N(d_min) − N(d_max)); diameters are drawn by
-inverting the tabulated cumulative number. A rock of diameter D is a half-ellipsoid of
-height ``height_ratio``·D (≈ 0.5 D: a hemisphere) standing on the surface.
+The number of rocks of diameter ≥ D per square metre is N(D) = K·D^−b (D in metres), the
+power law Shoemaker & Morris (1969) fitted to the Surveyor block counts and Cintala & McBride
+(1995, NASA TM-104804) to Surveyor and Apollo surface photography. The defaults
+K = 3.0·10^−4 m^−2 and b = 2.482 are the design environment of NASA's lunar landing and
+roving missions (VIPER Environmental Specification, VIPER-MSE-SPEC-001, 2021, as NASA's
+synthterrain implements it): 3.0·10^−4 rocks ≥ 1 m per m², 1.1·10^−3 ≥ 0.6 m. Rocks with
+d_min ≤ D < d_max are drawn by :mod:`touchdown.dem.powerlaw`, centred on the DEM widened by
+d_max / 2 (so a rock at the edge may be cut by it); together they cover the fraction
+:func:`touchdown.dem.powerlaw.area_fraction` of the ground (0.18 % for 0.2–2 m). A rock of
+diameter D is a half-ellipsoid of height ``height_ratio``·D (≈ 0.5 D: a hemisphere) standing
+on the surface; where rocks overlap the taller one shows.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
+from touchdown.dem import powerlaw
 from touchdown.dem.stamp import stamp
 
 Array = NDArray[np.float64]
-_TABLE_POINTS = 4097
 
 
-def rock_q(abundance: float) -> float:
-    """q(k) = 1.79 + 0.152 / k of the Golombek–Rapp model."""
-    return 1.79 + 0.152 / abundance
-
-
-def rock_cumulative_table(abundance: float, d_min: float, d_max: float) -> tuple[Array, Array]:
-    """Diameters ``[m]`` (log-spaced over [d_min, d_max]) and the number density of rocks
-    with d_min ≤ D' < D at each (per square metre), by the trapezoid rule on a log grid.
+@dataclass(frozen=True, eq=False)
+class Rocks:
+    """A drawn rock population: ``centres`` ``[n, 2]`` (y, x metres, possibly outside the
+    DEM), ``diameters`` ``[n]`` (metres), ``height_ratio`` (height over D).
     """
-    q = rock_q(abundance)
-    d = np.geomspace(d_min, d_max, _TABLE_POINTS)
-    density = abundance * q * np.exp(-q * d) / (np.pi * d**2 / 4.0)
-    # Integrate in log D: dD = D dlogD.
-    integrand = density * d
-    steps = 0.5 * (integrand[1:] + integrand[:-1]) * np.diff(np.log(d))
-    return d, np.concatenate([[0.0], np.cumsum(steps)])
+
+    centres: Array
+    diameters: Array
+    height_ratio: float
+
+    def height(self, s: Array, index: NDArray[np.int64]) -> Array:
+        """Height (metres) of rock ``index`` at normalised radius s = r / R."""
+        top = self.height_ratio * self.diameters[index]
+        return np.where(s < 1.0, top * np.sqrt(np.clip(1.0 - s**2, 0.0, None)), 0.0)
 
 
-def sample_rock_diameters(
-    rng: np.random.Generator, n: int, abundance: float, d_min: float, d_max: float
-) -> Array:
-    """``n`` diameters (metres) from the Golombek–Rapp size distribution on [d_min, d_max]."""
-    d, cumulative = rock_cumulative_table(abundance, d_min, d_max)
-    u = rng.random(n) * cumulative[-1]
-    # Interpolate in log D, where the table is smooth.
-    return np.exp(np.interp(u, cumulative, np.log(d)))
-
-
-def rock_profile(s: Array, d: Array, height_ratio: float) -> Array:
-    """Height (metres) of a half-ellipsoid rock of diameter ``d`` at normalised radius s."""
-    return np.where(s < 1.0, height_ratio * d * np.sqrt(np.clip(1.0 - s**2, 0.0, None)), 0.0)
-
-
-def add_rocks(
-    dem: Array,
+def draw_rocks(
     rng: np.random.Generator,
-    pixel: float,
-    abundance: float,
+    extent: tuple[float, float],
+    coefficient: float,
+    exponent: float,
     d_min: float,
     d_max: float,
     height_ratio: float,
-) -> Array:
-    """Draw a rock population over the DEM's area and stand the rocks on ``dem`` in place.
-
-    Returns:
-        The ``[n, 3]`` rocks drawn: centre y, centre x, diameter (metres).
-
+) -> Rocks:
+    """Draw the rocks on a DEM of ``extent`` (y, x metres); the stream draws the count, the
+    diameters, then the centres.
     """
-    rows, cols = dem.shape
-    if abundance <= 0.0:
-        return np.zeros((0, 3))
-    area = rows * cols * pixel**2
-    _, cumulative = rock_cumulative_table(abundance, d_min, d_max)
-    n = int(rng.poisson(area * cumulative[-1]))
-    diameters = sample_rock_diameters(rng, n, abundance, d_min, d_max)
-    centres = rng.random((n, 2)) * np.array([rows * pixel, cols * pixel])
+    margin = d_max / 2.0
+    area = (extent[0] + 2.0 * margin) * (extent[1] + 2.0 * margin)
+    mean = powerlaw.count_mean(area, coefficient, exponent, d_min, d_max) if coefficient else 0.0
+    n = int(rng.poisson(mean))
+    diameters = powerlaw.sample(rng, n, exponent, d_min, d_max)
+    centres = powerlaw.centres(rng, n, extent, margin)
+    return Rocks(centres, diameters, height_ratio)
+
+
+def add_rocks(dem: Array, pixel: float, rocks: Rocks) -> Array:
+    """Stand ``rocks`` on ``dem`` (metres, ``pixel`` metres per pixel) in place; returns it."""
+    if len(rocks.diameters) == 0:
+        return dem
     layer = np.zeros_like(dem)
-    stamp(
-        layer,
-        centres,
-        diameters,
-        pixel,
-        lambda s, d: rock_profile(s, d, height_ratio),
-        1.0,
-        combine="max",
-    )
+    stamp(layer, rocks.centres, rocks.diameters, pixel, rocks.height, 1.0, combine="max")
     dem += layer
-    return np.column_stack([centres, diameters]) if n else np.zeros((0, 3))
+    return dem

@@ -15,8 +15,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
-#: Height (metres) of a feature at normalised radius s = r / R, for features of diameter D.
-Profile = Callable[[Array, Array], Array]
+#: Height (metres) at normalised radius s = r / R of the features whose indices (into the
+#: ``centres`` / ``diameters`` passed to :func:`stamp`) are given, element by element, or of
+#: one feature when the index is a scalar (0-d).
+Profile = Callable[[Array, NDArray[np.int64]], Array]
 #: Features whose window half-width exceeds this many pixels are stamped one by one.
 _LARGE_HALF = 8
 
@@ -25,6 +27,7 @@ def _stamp_one(
     layer: Array,
     centre: Array,
     diameter: float,
+    index: int,
     pixel: float,
     profile: Profile,
     reach: float,
@@ -42,7 +45,7 @@ def _stamp_one(
     ry = (np.arange(r0, r1) - c[0])[:, None]
     rx = (np.arange(c0, c1) - c[1])[None, :]
     s = np.hypot(ry, rx) / (diameter / 2.0 / pixel)
-    heights = np.where(s < reach, profile(s, np.full(s.shape, diameter)), 0.0)
+    heights = np.where(s < reach, profile(s, np.array(index, dtype=np.int64)), 0.0)
     window = layer[r0:r1, c0:c1]
     if combine == "add":
         window += heights
@@ -67,8 +70,8 @@ def stamp(
         centres: ``[n, 2]`` feature centres (y, x) in metres.
         diameters: ``[n]`` feature diameters D (metres).
         pixel: Pixel size (metres).
-        profile: ``profile(s, D)`` height at normalised radius s = r / (D/2), zero for
-            s ≥ ``reach``.
+        profile: ``profile(s, n)`` height of feature n at normalised radius
+            s = r / (D_n / 2), zero for s ≥ ``reach``.
         reach: The feature is zero beyond ``reach`` radii.
         combine: ``"add"`` or ``"max"``.
 
@@ -79,12 +82,12 @@ def stamp(
     half = np.ceil(reach * diameters / 2.0 / pixel).astype(np.int64) + 1
     large = half > _LARGE_HALF
     for n in np.flatnonzero(large):
-        _stamp_one(layer, centres[n], float(diameters[n]), pixel, profile, reach, combine)
+        _stamp_one(layer, centres[n], float(diameters[n]), int(n), pixel, profile, reach, combine)
     # Window half-widths rounded up to powers of two: few groups, little waste.
     bucket = 2 ** np.ceil(np.log2(np.maximum(half, 1))).astype(np.int64)
     bucket[large] = 0
     for h in np.unique(bucket[~large]):
-        pick = bucket == h
+        pick = np.flatnonzero(bucket == h)
         c = centres[pick] / pixel - 0.5  # centre in pixel-index coordinates
         d = diameters[pick]
         offsets = np.arange(-h, h + 1)
@@ -96,7 +99,7 @@ def stamp(
         radius_px = (d / 2.0 / pixel)[:, None, None]
         s = np.hypot(ry, rx) / radius_px
         inside = (s < reach) & (iy >= 0) & (iy < rows) & (ix >= 0) & (ix < cols)
-        heights = profile(s, np.broadcast_to(d[:, None, None], s.shape))
+        heights = profile(s, np.broadcast_to(pick[:, None, None], s.shape))
         flat = (iy * cols + ix)[inside]
         values = heights[inside]
         target = layer.reshape(-1)

@@ -14,16 +14,18 @@ few PIL line draws: milliseconds, not the hundreds of a Matplotlib figure
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
-from touchdown.grid import footprint_radius, unravel
+from touchdown.grid import footprint_mask, footprint_radius, reachable_mask, unravel
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
-from touchdown.sensing import Belief
+from touchdown.sensing import Belief, sense, touchdown
+from touchdown.simulate import EpisodeRecord
 from touchdown.terrain import Terrain
 
 Cell = tuple[int, int]
@@ -38,6 +40,82 @@ FOOTPRINT = (0, 255, 255)
 REACH = (255, 165, 0)
 PATH = (255, 255, 255)
 ORACLE = (255, 40, 40)
+
+
+def replay_beliefs(record: EpisodeRecord, terrain: Terrain, params: Params) -> list[Belief]:
+    """The belief at each decision of ``record`` and after touchdown: ``z0 + 1`` beliefs.
+
+    Entry t (t < z0) is the belief after sensing at ``path[t]`` and altitude ``z0 − t`` (§3),
+    the one the policy acted on; the last entry is the belief after touchdown.
+    """
+    belief = Belief.initial(terrain, params)
+    out = []
+    for t, cell in enumerate(record.path[:-1]):
+        sense(belief, terrain, cell, params.z0 - t, params)
+        out.append(belief.copy())
+    touchdown(belief, terrain, record.landing_cell)
+    out.append(belief.copy())
+    return out
+
+
+@dataclass(frozen=True)
+class Step:
+    """One frame of a descent: what the policy saw and did at one altitude (model §3, §5).
+
+    Attributes:
+        altitude: z of the decision, ``z0`` down to 1; 0 for the touchdown frame.
+        cell: Where the lander is (the sensed cell), ``path[-1]``.
+        path: Cells from the start to ``cell``.
+        belief: The belief the policy acted on (after this altitude's look); after touchdown
+            in the last frame (the landed cell known, §3).
+        footprint: ``[rows, cols]`` mask of the look's footprint F(cell, z); empty at
+            touchdown.
+        reachable: ``[rows, cols]`` mask of R_t, L1 distance from ``cell`` at most z (§5).
+        target: The policy's target of this decision, ``None`` where it has none (and at
+            touchdown).
+        action: The action index taken (into ACTIONS), ``None`` at touchdown.
+
+    """
+
+    altitude: int
+    cell: Cell
+    path: tuple[Cell, ...]
+    belief: Belief
+    footprint: NDArray[np.bool_]
+    reachable: NDArray[np.bool_]
+    target: Cell | None
+    action: int | None
+
+
+def episode_steps(record: EpisodeRecord, terrain: Terrain, params: Params) -> list[Step]:
+    """Every decision of ``record`` and the touchdown as :class:`Step` frames, ``z0 + 1`` of
+    them, from the record and the replayed beliefs (:func:`replay_beliefs`).
+    """
+    beliefs = replay_beliefs(record, terrain, params)
+    shape = terrain.shape
+    steps = []
+    for t, belief in enumerate(beliefs):
+        z = params.z0 - t
+        cell = record.path[t]
+        last = t == params.z0
+        target = None if last else record.targets[t]
+        steps.append(
+            Step(
+                altitude=z,
+                cell=cell,
+                path=tuple(record.path[: t + 1]),
+                belief=belief,
+                footprint=(
+                    np.zeros(shape, dtype=bool)
+                    if last
+                    else footprint_mask(cell, z, params.theta, shape)
+                ),
+                reachable=reachable_mask(cell, z, shape),
+                target=None if target is None else (int(target[0]), int(target[1])),
+                action=None if last else int(record.actions[t]),
+            )
+        )
+    return steps
 
 
 @cache

@@ -26,10 +26,11 @@ from PIL import Image
 
 from touchdown.errors import TouchdownError
 from touchdown.files import atomic_write, check_writable
+from touchdown.frames import replay_beliefs
 from touchdown.grid import NONE, footprint_radius, unravel
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
-from touchdown.sensing import Belief, sense, touchdown
+from touchdown.sensing import Belief
 from touchdown.simulate import EpisodeRecord
 from touchdown.terrain import Terrain
 
@@ -48,22 +49,6 @@ Cell = tuple[int, int]
 
 #: A dark outline so the white path reads on bright and dark cells (and in the legend).
 OUTLINE = [patheffects.Stroke(linewidth=3.2, foreground="black"), patheffects.Normal()]
-
-
-def replay_beliefs(record: EpisodeRecord, terrain: Terrain, params: Params) -> list[Belief]:
-    """The belief at each decision of ``record`` and after touchdown: ``z0 + 1`` beliefs.
-
-    Entry t (t < z0) is the belief after sensing at ``path[t]`` and altitude ``z0 − t`` (§3),
-    the one the policy acted on; the last entry is the belief after touchdown.
-    """
-    belief = Belief.initial(terrain, params)
-    out = []
-    for t, cell in enumerate(record.path[:-1]):
-        sense(belief, terrain, cell, params.z0 - t, params)
-        out.append(belief.copy())
-    touchdown(belief, terrain, record.landing_cell)
-    out.append(belief.copy())
-    return out
 
 
 def _value_limits(terrain: Terrain) -> tuple[float, float]:

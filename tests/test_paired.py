@@ -150,3 +150,72 @@ def test_p1_of_resamples_that_draw_the_lowest_grids_rarely() -> None:
     got = paired._resampled_metric(v, counts, "p1", BETA)[:, 0]
     want = [np.percentile(np.repeat(v[:, 0], counts[r].astype(int)), 1) for r in range(2)]
     assert np.allclose(got, want)
+
+
+def test_ce_of_a_resample_shifts_by_its_own_maximum() -> None:
+    """Issue 19: a resample missing the grid of the sample's largest −β·v got exp(·) = 0 and
+    CE = ∞ with one shift for the whole sample; shifted per resample it is finite and equals
+    the CE of the resampled values themselves."""
+    import touchdown.paired as paired
+
+    v = np.array([[3000.0], [0.0], [-3000.0]])
+    _, boot = paired.bootstrap_metric(v, "ce", BETA, n_boot=200, seed=3)
+    assert np.isfinite(boot).all()
+    idx = np.random.default_rng(3).integers(0, 3, size=(200, 3))
+    direct = certainty_equivalent(v[idx][:, :, 0], BETA, axis=1)
+    assert np.allclose(boot[:, 0], direct, rtol=1e-12, atol=1e-9)
+    assert (idx != 2).all(axis=1).any()  # some resample did miss the lowest grid
+
+
+def test_sign_pvalues_count_ties_against_both_sides() -> None:
+    from touchdown.paired import TIE_TOLERANCE, sign_pvalues
+
+    boot = np.r_[np.zeros(9), np.ones(90)]  # 9 ties at 0 among 99
+    assert sign_pvalues(boot) == pytest.approx((10 / 100, 100 / 100))
+    assert sign_pvalues(-boot) == pytest.approx((100 / 100, 10 / 100))
+    near = np.r_[np.full(9, 0.5 * TIE_TOLERANCE), np.ones(90)]
+    assert sign_pvalues(near) == pytest.approx((10 / 100, 100 / 100))  # within: a tie
+    far = np.r_[np.full(9, 2 * TIE_TOLERANCE), np.ones(90)]
+    assert sign_pvalues(far)[0] == pytest.approx(1 / 100)  # outside: above
+    assert sign_pvalues(np.full(99, 3.0), threshold=2.0) == pytest.approx((0.01, 1.0))
+    with pytest.raises(ValueError):
+        sign_pvalues(np.array([]))
+
+
+def test_holm_adjusts_step_down() -> None:
+    from touchdown.paired import holm
+
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.001, 0.02]) == pytest.approx([0.002, 0.02])
+    assert holm([0.6, 0.9]) == pytest.approx([1.0, 1.0])  # capped, and monotone
+    assert holm([]).size == 0
+
+
+def test_a_bootstrap_grows_without_redrawing() -> None:
+    """Model §8's sequential refinement: resample r is the same whatever the number drawn, so
+    a bootstrap of B resamples begins with the one of fewer, and a contrast's ``more(B)``
+    (drawing only the resamples it lacks, from the kept generator state) is the bootstrap of
+    B resamples — for every metric, and for the spread difference too."""
+    from touchdown.paired import Growing, bootstrap_metric
+
+    rng = np.random.default_rng(8)
+    v = rng.normal(10, 3, size=(101, 3))
+    v[:, 2] = np.round(v[:, 2])
+    w = np.array([1.0, -0.5, -0.5])
+    for name in ("mean", "p1", "ce"):
+        big = bootstrap_metric(v, name, BETA, n_boot=25_000, seed=6)[1]
+        small = bootstrap_metric(v, name, BETA, n_boot=10_000, seed=6)[1]
+        assert np.allclose(small, big[:10_000], rtol=0, atol=1e-12), name  # BLAS rounding
+        contrast = linear_contrast(v, w, name, BETA, n_boot=10_000, seed=6)
+        assert isinstance(contrast.more, Growing)
+        assert np.allclose(contrast.more(17_000), big[:17_000] @ w, rtol=0, atol=1e-12), name
+        assert np.allclose(contrast.more(25_000), big @ w, rtol=0, atol=1e-12), name
+        assert np.array_equal(contrast.more(10_000), contrast.boot), name
+        _, _, diff = spread_difference(v[:, :2], v[:, 1:], name, BETA, n_boot=10_000, seed=6)
+        assert diff.more is not None
+        spreads = np.ptp(big[:, :2], axis=1) - np.ptp(big[:, 1:], axis=1)
+        assert np.allclose(diff.more(25_000), spreads, rtol=0, atol=1e-12), name
+    other = linear_contrast(v, w, "mean", BETA, n_boot=10_000, seed=7)
+    assert other.more is not None
+    seed6 = bootstrap_metric(v, "mean", BETA, n_boot=20_000, seed=6)[1] @ w
+    assert not np.allclose(other.more(20_000)[10_000:], seed6[10_000:])  # seed 7: its own

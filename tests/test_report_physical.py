@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from touchdown.experiments.report.physical import physical_claims
+from touchdown.experiments.report.physical import physical_claims, physical_invariants
 
 POLICIES = (
     "mean",
@@ -66,7 +66,7 @@ def test_claims_fail_when_rows_say_the_opposite():
         )  # fmt: skip
     )
     failing = [c for c, verdict in v.items() if verdict == "does not hold"]
-    assert len(failing) == 5, v  # every paired claim; the oracle bound still holds
+    assert len(failing) == 5 == len(v), v  # every paired claim; the invariant is no claim
 
 
 def test_claims_are_not_tested_without_their_rows_and_unresolved_on_ties():
@@ -79,11 +79,38 @@ def test_claims_are_not_tested_without_their_rows_and_unresolved_on_ties():
     )
 
 
-def test_oracle_bound_is_checked_per_episode():
+def invariant(frame) -> tuple[str, str]:
+    table = physical_invariants(frame)
+    assert len(table) == 1
+    return table["numbers here"].iloc[0], table["verdict"].iloc[0]
+
+
+def test_oracle_bound_is_an_invariant_checked_per_episode():
     frame = lunar_rows({})
+    assert invariant(frame) == (f"0 of {len(frame)} episodes above it", "holds")
     frame.loc[3, "landing_value"] = 25.0
-    v = verdicts(frame)
-    assert v["every landing value is at most the grid's oracle-exact value"] == "does not hold"
+    assert invariant(frame) == (f"1 of {len(frame)} episodes above it", "does not hold")
+
+
+def test_oracle_bound_without_oracle_values_is_not_tested():
+    frame = lunar_rows({}).assign(oracle_value=np.nan)
+    numbers, verdict = invariant(frame)
+    assert verdict.startswith("not tested: ") and numbers == ""
+    some = lunar_rows({})
+    some.loc[:9, "oracle_value"] = np.nan
+    numbers, verdict = invariant(some)
+    assert verdict == "holds" and numbers.startswith(f"0 of {len(some) - 10} episodes")
+
+
+def test_at_least_as_well_is_non_inferiority_within_the_margin():
+    """Max σ expl a little below mcts-belief (inside the stated margin) is "at least as well";
+    beyond the margin it is not."""
+    from touchdown.experiments.report.claims import MARGIN
+
+    key = "the best heuristic of the paper (Max σ expl) does at least as well"
+    for gap, verdict in ((-0.5 * MARGIN, "holds"), (-2 * MARGIN, "does not hold")):
+        v = verdicts(lunar_rows({"entropic-max:explore": gap}))
+        assert [x for c, x in v.items() if c.startswith(key)] == [verdict], (gap, v)
 
 
 def test_report_of_a_physical_study_has_product_h(tmp_path):
@@ -95,6 +122,7 @@ def test_report_of_a_physical_study_has_product_h(tmp_path):
         {
             "name": "phys",
             "params": {"rows": 8, "cols": 8, "z0": 8, "z_upd": 6},
+            "products": ["h", "studies"],
             "study": [
                 {
                     "name": "p",
@@ -115,8 +143,12 @@ def test_report_of_a_physical_study_has_product_h(tmp_path):
     assert "Claims of product (h)" in text
     assert "[lunar, gaussian, k = 15] entropic-max:explore beats Mean on P1 and CE" in text
     assert (tmp_path / "tables" / "claims_h.csv").is_file()
+    invariants = pd.read_csv(tmp_path / "tables" / "invariants_h.csv")
+    assert set(invariants["verdict"]) == {"holds"} and len(invariants) == 2
+    claims = pd.read_csv(tmp_path / "tables" / "claims_h.csv")
+    assert not claims["claim"].str.contains("oracle-exact value").any()
     # σ_noise differs per lunar grid: the per-study tables are one per (sensor, k), not per grid
-    studies = sorted(p.name for p in (tmp_path / "tables").glob("study_p__*.csv"))
+    studies = sorted(p.name for p in (tmp_path / "tables").glob("study_p__*lunar.csv"))
     assert studies == ["study_p__designed__lunar__k15__lunar.csv",
                        "study_p__gaussian__lunar__k15__lunar.csv"]  # fmt: skip
     from touchdown.results import load_results, paired_table

@@ -17,8 +17,9 @@ bootstrap is ``[n_boot, m]`` of the metric of every column under each resample o
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,8 +32,20 @@ METRICS = ("mean", "p1", "ce")
 TIE_TOLERANCE = 1e-9
 #: Resamples of the bootstrap by default.
 N_BOOT = 2000
-#: Resample counts held at once (bounds the memory of a bootstrap to about 64 MB).
-_CHUNK_ELEMENTS = 8_000_000
+#: Resample counts held at once (8 MB: a chunk that stays in cache draws and counts several
+#: times faster than a large one; the chunking never changes the resamples, see _draw).
+_CHUNK_ELEMENTS = 1_000_000
+#: Resample counts kept between calls, per (n, n_boot, seed) (200 MB each at most, six kept).
+_CACHE_ELEMENTS = 25_000_000
+#: A resample whose own largest −β·v lies more than this below the whole sample's gets its
+#: log-sum-exp shifted by its own maximum (below it the shared shift cannot underflow: every
+#: term that matters is above e^(−300 − 40), a normal double).
+_LSE_GUARD = 300.0
+#: Generator states of the resampling streams after some resamples, per (n, seed, resamples
+#: drawn), so a larger bootstrap continues where a smaller one stopped (:func:`resampled`).
+_STATES: dict[tuple[int, int, int], dict[str, Any]] = {}
+#: Most states kept (each a few hundred bytes).
+_MAX_STATES = 4096
 
 
 def certainty_equivalent(values: ArrayLike, beta: float, axis: int = 0) -> Array:
@@ -56,33 +69,58 @@ def metric(values: ArrayLike, name: str, beta: float, axis: int = 0) -> Array:
     raise ValueError(f"unknown metric {name!r} (known: {', '.join(METRICS)})")
 
 
-def _resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.float64], ...]:
-    """Bootstrap resamples of n grids as counts ``[chunk, n]`` (how often each grid is drawn),
-    from one seeded stream of grid indices drawn in chunks that depend on ``n`` only, so every
-    metric and every set of columns of the same grids sees the same resamples. The last two
-    (n, n_boot, seed) are kept: a report evaluates many contrasts on the same grids.
+def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray[np.float64]]:
+    """Resamples ``start`` … ``stop`` − 1 of n grids as counts ``[chunk, n]`` (how often each
+    grid is drawn), from one seeded stream of grid indices (``default_rng(seed)``), so every
+    metric and every set of columns of the same grids sees the same resamples, and resample r
+    is the same whatever ``start`` and ``stop``: a bootstrap of B' resamples begins with the
+    one of B < B'. The last six (n, n_boot, seed) from 0 up to :data:`_CACHE_ELEMENTS` counts
+    are kept (a report evaluates many contrasts on the same grids); larger ones, and the
+    continuations of a bootstrap, are drawn chunk by chunk, never held whole.
     """
-    return _cached_resamples(n, n_boot, seed)
+    if start == 0 and n * stop <= _CACHE_ELEMENTS:
+        yield from _cached_resamples(n, stop, seed)
+        return
+    rng = np.random.default_rng(seed)
+    done = 0
+    known = [d for (m, s, d) in _STATES if m == n and s == seed and d <= start]
+    if known:  # continue the stream from the furthest state at or before ``start``
+        done = max(known)
+        rng.bit_generator.state = _STATES[(n, seed, done)]
+    for chunk in _draw(n, stop - done, rng, seed, done):
+        size = chunk.shape[0]
+        if done + size > start:
+            yield chunk[max(0, start - done) :]
+        done += size
 
 
-@functools.lru_cache(maxsize=2)
+@functools.lru_cache(maxsize=6)
 def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.float64], ...]:
-    chunks = tuple(_draw_resamples(n, n_boot, seed))
+    chunks = tuple(_draw(n, n_boot, np.random.default_rng(seed), seed, 0))
     for chunk in chunks:
         chunk.flags.writeable = False
     return chunks
 
 
-def _draw_resamples(n: int, n_boot: int, seed: int) -> Iterator[NDArray[np.float64]]:
-    rng = np.random.default_rng(seed)
+def _draw(
+    n: int, n_boot: int, rng: np.random.Generator, seed: int, done: int
+) -> Iterator[NDArray[np.float64]]:
+    """``n_boot`` resamples from ``rng`` (``done`` resamples into the stream of (n, seed)), in
+    chunks of at most :data:`_CHUNK_ELEMENTS` counts. The stream's values do not depend on
+    the chunks (the generator hands out the same integers in one call or several), and its
+    state after the last chunk is kept in :data:`_STATES`.
+    """
     chunk = max(1, min(n_boot, _CHUNK_ELEMENTS // max(1, n)))
-    done = 0
-    while done < n_boot:
-        size = min(chunk, n_boot - done)
+    end = done + n_boot
+    while done < end:
+        size = min(chunk, end - done)
         drawn = rng.integers(0, n, size=(size, n))
         flat = (drawn + n * np.arange(size)[:, None]).ravel()
         yield np.bincount(flat, minlength=size * n).reshape(size, n).astype(np.float64)
         done += size
+    if len(_STATES) >= _MAX_STATES:
+        _STATES.pop(next(iter(_STATES)))
+    _STATES[(n, seed, done)] = dict(rng.bit_generator.state)
 
 
 def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
@@ -94,9 +132,20 @@ def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
     if name == "mean":
         return np.asarray(counts @ v / n)
     if name == "ce":
+        # log-sum-exp per resample: one matrix product shifted by the sample's maximum, and a
+        # resample that misses the grids near that maximum (its own maximum far below it,
+        # where the shared shift would underflow to log 0 = CE ∞) shifted by its own maximum
         x = -beta * v
         top = x.max(axis=0)
-        lse = np.log(counts @ np.exp(x - top) / n) + top
+        with np.errstate(divide="ignore"):
+            lse = np.log(counts @ np.exp(x - top) / n) + top
+        for j in range(v.shape[1]):
+            own = _resample_max(x[:, j], counts)
+            far = np.flatnonzero(top[j] - own > _LSE_GUARD)
+            if far.size:
+                # undrawn grids above a resample's maximum have count 0: clip, never overflow
+                terms = counts[far] * np.exp(np.minimum(x[None, :, j] - own[far, None], 0.0))
+                lse[far, j] = np.log(terms.sum(axis=1) / n) + own[far]
         return np.asarray(-lse / beta)
     if name == "p1":
         h = 0.01 * (n - 1)
@@ -123,6 +172,20 @@ def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
     raise ValueError(f"unknown metric {name!r} (known: {', '.join(METRICS)})")
 
 
+def _resample_max(x: Array, counts: Array) -> Array:
+    """The largest value of ``x`` ``[n]`` drawn by each resample ``counts`` ``[B, n]``: ``[B]``
+    (the first drawn grid in descending order; the top 64 grids settle almost every resample).
+    """
+    order = np.argsort(-x, kind="stable")
+    head = min(x.size, 64)
+    drawn = counts[:, order[:head]] > 0
+    first = np.argmax(drawn, axis=1)
+    short = ~drawn.any(axis=1)
+    if short.any():
+        first[short] = np.argmax(counts[np.ix_(short, order)] > 0, axis=1)
+    return np.asarray(x[order[first]])
+
+
 def bootstrap_metric(
     values: ArrayLike, name: str, beta: float, n_boot: int = N_BOOT, seed: int = 0
 ) -> tuple[Array, Array]:
@@ -145,9 +208,40 @@ def bootstrap_metric(
         v = v[:, None]
     if v.ndim != 2 or v.shape[0] == 0:
         raise ValueError("paired values must be a non-empty [n_grids, m] array")
-    point = metric(v, name, beta, axis=0)
-    boots = [_resampled_metric(v, c, name, beta) for c in _resamples(v.shape[0], n_boot, seed)]
-    return point, np.concatenate(boots, axis=0)
+    return metric(v, name, beta, axis=0), resampled(v, name, beta, 0, n_boot, seed)
+
+
+def resampled(values: Array, name: str, beta: float, start: int, stop: int, seed: int) -> Array:
+    """The metric of every column of ``values`` ``[n, m]`` under resamples ``start`` …
+    ``stop`` − 1 of the seeded stream of :func:`bootstrap_metric`: ``[stop − start, m]``,
+    rows ``start`` … ``stop`` − 1 of ``bootstrap_metric(values, …, n_boot=stop, seed)[1]``
+    (the stream continues from a kept state, so a bootstrap grows without redrawing).
+    """
+    n = values.shape[0]
+    chunks = [_resampled_metric(values, c, name, beta) for c in _resamples(n, stop, seed, start)]
+    return np.concatenate(chunks, axis=0) if chunks else np.empty((0, values.shape[1]))
+
+
+class Growing:
+    """A bootstrap sample of a statistic that grows on demand (:attr:`Contrast.more`).
+
+    ``statistic(start, stop)`` gives the statistic under resamples ``start`` … ``stop`` − 1
+    (``[stop − start]``); calling the object with B returns the sample of the first B
+    resamples, drawing only those not drawn yet — so doubling B up to 10⁶ costs about as much
+    as one bootstrap of 10⁶, and the sample of B is the one a bootstrap of B resamples gives.
+    """
+
+    def __init__(self, first: Array, statistic: Callable[[int, int], Array]) -> None:
+        self._sample = np.asarray(first, dtype=np.float64)
+        self._statistic = statistic
+
+    def __call__(self, n_boot: int) -> Array:
+        """The sample of the first ``n_boot`` resamples ``[n_boot]``."""
+        have = self._sample.size
+        if n_boot > have:
+            extra = np.asarray(self._statistic(have, n_boot), dtype=np.float64)
+            self._sample = np.concatenate([self._sample, extra])
+        return self._sample[:n_boot]
 
 
 def interval(boot: ArrayLike, level: float = 0.95) -> tuple[float, float]:
@@ -218,12 +312,59 @@ def paired_compare(
 
 @dataclass(frozen=True)
 class Contrast:
-    """A statistic of several aligned policies with its paired-bootstrap 95 % interval."""
+    """A statistic of several aligned policies with its paired-bootstrap 95 % interval.
+
+    ``boot`` ``[n_boot]`` is the statistic under each resample of grids (what a verdict is
+    decided on, :func:`sign_pvalues`); None for a contrast known without resampling.
+    ``more(n_boot)``, where given, returns the same statistic's bootstrap sample of
+    ``n_boot`` resamples (same seed; the first ``boot.size`` are ``boot``, only the rest are
+    drawn, :class:`Growing`), for a p-value too close to its threshold to call (model §8).
+    """
 
     n: int
     value: float
     lo: float
     hi: float
+    boot: Array | None = field(default=None, compare=False, repr=False)
+    more: Callable[[int], Array] | None = field(default=None, compare=False, repr=False)
+
+
+def sign_pvalues(
+    boot: ArrayLike, threshold: float = 0.0, tolerance: float = TIE_TOLERANCE
+) -> tuple[float, float]:
+    """One-sided bootstrap p-values of a statistic against ``threshold``: ``(above, below)``.
+
+    ``above`` = (1 + #{b: D_b ≤ t + tol}) / (B + 1), small when nearly every resample lies
+    above t; ``below`` = (1 + #{b: D_b ≥ t − tol}) / (B + 1). A resample within ``tolerance``
+    of t (a P1 difference of two policies that landed alike on the grids that set it is
+    exactly 0 on many resamples) counts *against* both sides, so a point mass at the
+    threshold can never decide a side. They are the p-values the percentile interval
+    inverts: the central 95 % interval lies above t + tol exactly when ``above`` < 0.025
+    (up to the +1, which keeps a p-value from being 0).
+    """
+    d = np.asarray(boot, dtype=np.float64)
+    if d.ndim != 1 or d.size == 0:
+        raise ValueError("sign_pvalues needs a non-empty 1-D bootstrap sample")
+    b = d.size
+    above = (1.0 + np.count_nonzero(d <= threshold + tolerance)) / (b + 1.0)
+    below = (1.0 + np.count_nonzero(d >= threshold - tolerance)) / (b + 1.0)
+    return float(above), float(below)
+
+
+def holm(pvalues: Sequence[float] | ArrayLike) -> Array:
+    """Holm's step-down adjusted p-values (family-wise error at level α: reject where the
+    adjusted p-value is ≤ α). The i-th smallest of m is multiplied by m − i + 1, then made
+    non-decreasing in that order and capped at 1.
+    """
+    p = np.asarray(pvalues, dtype=np.float64)
+    if p.ndim != 1:
+        raise ValueError("holm needs a 1-D array of p-values")
+    m = p.size
+    order = np.argsort(p, kind="stable")
+    scaled = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    adjusted = np.empty(m)
+    adjusted[order] = np.maximum.accumulate(scaled) if m else scaled
+    return adjusted
 
 
 def linear_contrast(
@@ -239,8 +380,17 @@ def linear_contrast(
     """
     w = np.asarray(weights, dtype=np.float64)
     point, boot = bootstrap_metric(values, name, beta, n_boot, seed)
-    lo, hi = interval(boot @ w)
-    return Contrast(int(np.asarray(values).shape[0]), float(point @ w), lo, hi)
+    sample = boot @ w
+    lo, hi = interval(sample)
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 1:
+        v = v[:, None]
+
+    def statistic(start: int, stop: int) -> Array:  # the same statistic, further resamples
+        return np.asarray(resampled(v, name, beta, start, stop, seed) @ w)
+
+    more = Growing(sample, statistic)
+    return Contrast(int(v.shape[0]), float(point @ w), lo, hi, sample, more)
 
 
 def spread(
@@ -266,8 +416,20 @@ def spread_difference(
     spread_a, boot_a = spread(a, name, beta, n_boot, seed)
     spread_b, boot_b = spread(b, name, beta, n_boot, seed)  # same seed: the same resamples
     n = int(a.shape[0])
+    diff = boot_a - boot_b
+
+    both = np.concatenate([a, b], axis=1)  # one pass over the resamples for both families
+
+    def statistic(start: int, stop: int) -> Array:  # spread(first) − spread(second), further
+        boot = resampled(both, name, beta, start, stop, seed)
+        first_, second_ = boot[:, : a.shape[1]], boot[:, a.shape[1] :]
+        return (first_.max(axis=1) - first_.min(axis=1)) - (
+            second_.max(axis=1) - second_.min(axis=1)
+        )
+
+    more = Growing(diff, statistic)
     return (
-        Contrast(n, spread_a, *interval(boot_a)),
-        Contrast(n, spread_b, *interval(boot_b)),
-        Contrast(n, spread_a - spread_b, *interval(boot_a - boot_b)),
+        Contrast(n, spread_a, *interval(boot_a), boot_a),
+        Contrast(n, spread_b, *interval(boot_b), boot_b),
+        Contrast(n, spread_a - spread_b, *interval(diff), diff, more),
     )

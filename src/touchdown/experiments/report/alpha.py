@@ -156,17 +156,27 @@ def alpha_choice(table: pd.DataFrame) -> pd.DataFrame:
 def claim_alpha_regime_dependent(rows: Rows) -> ClaimResult:
     """The best-P1 α differs between k = 7 and k = 15, in some mode.
 
-    Where the two regimes pick different α, the evidence is that each regime's pick beats
-    the other's there (P1); where they pick the same α, it is that this α beats the
-    runner-up in both regimes, which the claim expects not to be resolved (sign −1).
+    The picks are the best α by P1 on the tuning grids, per regime and mode; they are tested
+    on the evaluation grids. In a mode where the two regimes pick different α, the evidence is
+    that each regime's pick beats the other's there (P1), and the mode supports the claim only
+    when both hold (all pieces within the mode); the claim holds when some mode does (any
+    across modes). Where a mode picks the same α at both k, that mode cannot support the
+    claim; its evidence is that this α does not beat its runner-up (sign −1) at each k, and
+    it tells against the claim only where the common pick beats its runner-up in both
+    regimes (both pieces fail).
     """
-    text = "The best tail-performing CVaR α is regime-dependent (differs between k=7 and k=15)"
+    text = (
+        "The best tail-performing CVaR α is regime-dependent (differs between k=7 and k=15; "
+        "α picked on the tuning grids, tested on the evaluation grids)"
+    )
     table = alpha_table(rows.tuning, rows.beta)
     ks = (7.0, HEADLINE[0])
     if table.empty or not set(ks) <= set(table["k"]):
         return not_tested(text, "no α-sweep rows at both k = 7 and k = 15")
-    evidence = []
+    plans: list[tuple[int, float, float, str, str, int]] = []  # group, k, σ, pick, rival, sign
     chosen = []
+    against: list[int] = []  # the groups of modes that pick the same α at both k
+    group = 0
     for mode in ("greedy", "exploratory"):
         sub = table[table["mode"] == mode]
         by_k = {k: sub[sub["k"] == k].sort_values("P1", ascending=False) for k in ks}
@@ -179,20 +189,48 @@ def claim_alpha_regime_dependent(rows: Rows) -> ClaimResult:
         )
         for here, other in (ks, ks[::-1]):
             sigma = float(by_k[here]["sigma_noise"].iloc[0])
-            frame = rows.regime(here, sigma, True)
             if pick[here] != pick[other]:
-                rival, sign = pick[other], 1
+                plans.append((group, here, sigma, pick[here], pick[other], 1))
             else:
-                rival, sign = str(by_k[here]["policy"].iloc[1]), -1
-            what = f"k={here:g}: {label(pick[here])} − {label(rival)} P1"
-            evidence.append(difference(frame, pick[here], rival, "p1", rows.beta, sign, what))
-    if not evidence:
+                rival = str(by_k[here]["policy"].iloc[1])
+                plans.append((group, here, sigma, pick[here], rival, -1))
+        if pick[ks[0]] == pick[ks[1]]:
+            against.append(group)
+        group += 1
+    if not plans:
         return not_tested(text, "no mode with two or more α at both k")
+    absent = [
+        f"{label(p)} at k = {k:g}"
+        for _, k, sigma, a, b, _ in plans
+        for p in (a, b)
+        if p not in set(rows.regime(k, sigma)["policy"])
+    ]
+    if absent:
+        return not_tested(
+            text,
+            "no evaluation rows of the tuning picks "
+            + ", ".join(dict.fromkeys(absent))
+            + f" ({'; '.join(chosen)})",
+        )
+    evidence = [
+        difference(
+            rows.regime(k, sigma),
+            a,
+            b,
+            "p1",
+            rows.beta,
+            sign,
+            f"k={k:g}: {label(a)} − {label(b)} P1",
+            seed=rows.seed,
+        )
+        for _, k, sigma, a, b, sign in plans
+    ]
     return decide(
         text,
         evidence,
-        note="best α by P1 on the same tuning grids, " + "; ".join(chosen),
-        any_of=True,
+        note="best α by P1 on the tuning grids, " + "; ".join(chosen),
+        groups=[g for g, *_ in plans],
+        against=against,
     )
 
 
@@ -225,6 +263,7 @@ def claim_exploration_and_alpha(rows: Rows) -> ClaimResult:
             rows.beta,
             sign=1 if a < 0.9 else -1,
             what=f"α={a:g} expl − greedy P1",
+            seed=rows.seed,
         )
         for a in [*mid, *high]
     ]

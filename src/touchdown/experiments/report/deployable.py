@@ -23,6 +23,7 @@ import pandas as pd
 from touchdown.experiments.report.base import Report, Rows, aligned, is_heuristic, label
 from touchdown.experiments.report.claims import (
     ClaimResult,
+    as_evaluated,
     decide,
     difference,
     not_tested,
@@ -63,6 +64,19 @@ def _same(frame: pd.DataFrame, key: tuple[str, str, float, float | None]) -> pd.
     terrain, sensor, k, sigma = key
     sub = frame[(frame["terrain"] == terrain) & (frame["sensor"] == sensor) & (frame["k"] == k)]
     return sub if sigma is None else sub[sub["sigma_noise"] == sigma]
+
+
+def _tuning_of(
+    tuning: pd.DataFrame,
+    key: tuple[str, str, float, float | None],
+    group: pd.DataFrame,
+    params: Params,
+) -> pd.DataFrame:
+    """The tuning rows of ``key``'s regime of the policies ``group`` evaluated, each under its
+    evaluated key (a tuning sweep's ``entropic-max:beta=0.5`` is ``entropic-max``), so the
+    baseline picked there is one the evaluation grids ran.
+    """
+    return as_evaluated(_same(tuning, key), [str(p) for p in group["policy"].unique()], params)
 
 
 def best_heuristic(tuning: pd.DataFrame, beta: float) -> str | None:
@@ -206,7 +220,7 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
     for key, group in _groups(evals):
         if not group["policy"].map(_name).isin(PLANNERS).any():
             continue
-        base = best_heuristic(_same(tuning, key), rows.beta)
+        base = best_heuristic(_tuning_of(tuning, key, group, params), rows.beta)
         gap = None
         if key[1] == "gaussian" and key[0] == "smooth":
             # the bound's derivation needs Y ~ N(prior, σ_noise²) per cell, §2's default
@@ -235,13 +249,34 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
             if not paired.empty:
                 text += f"\n\nPaired against {label(base)} (difference, 95 % interval):\n\n"
                 text += report.table(paired, stem + "_paired")
-            claims.extend(_claims(group, key, base, rows.beta))
+            claims.extend(_claims(group, key, base, rows.beta, rows.seed))
         report.add(text)
     return claims
 
 
+def deployable_claims(rows: Rows) -> list[ClaimResult]:
+    """The claims of (i) alone (no tables, no bound): one per planner and regime, against the
+    best heuristic of the tuning rows — what :func:`deployable_product` decides.
+    """
+    evals = rows.all[rows.all["role"] == "eval"]
+    tuning = rows.all[rows.all["role"] == "tuning"]
+    params = _params(rows.manifest)
+    claims: list[ClaimResult] = []
+    for key, group in _groups(evals):
+        if not any(_name(str(p)) in PLANNERS for p in group["policy"].unique()):
+            continue
+        base = best_heuristic(_tuning_of(tuning, key, group, params), rows.beta)
+        if base is not None:
+            claims.extend(_claims(group, key, base, rows.beta, rows.seed))
+    return claims
+
+
 def _claims(
-    group: pd.DataFrame, key: tuple[str, str, float, float | None], base: str, beta: float
+    group: pd.DataFrame,
+    key: tuple[str, str, float, float | None],
+    base: str,
+    beta: float,
+    seed: int = 0,
 ) -> list[ClaimResult]:
     """One claim per planner (so no claim rests on the best of several intervals)."""
     out = []
@@ -249,6 +284,6 @@ def _claims(
         if _name(str(policy)) not in PLANNERS:
             continue
         claim = f"[{_heading(key)}] {label(str(policy))} beats the best heuristic on CE"
-        evidence = [difference(group, str(policy), base, "ce", beta, 1)]
+        evidence = [difference(group, str(policy), base, "ce", beta, 1, seed=seed)]
         out.append(decide(claim, evidence))
     return out or [not_tested(f"[{_heading(key)}] a planner beats the best heuristic", "none")]

@@ -159,6 +159,7 @@ def _growth(rows: Rows, pairs: list[tuple[tuple[float, float], tuple[float, floa
             metric,
             rows.beta,
             what=f"gap {regime_text(*high)} − gap {regime_text(*low)} {metric.upper()}",
+            seed=rows.seed,
         )
         if item is None:
             missing.extend([regime_text(*low), regime_text(*high)])

@@ -10,7 +10,6 @@ import pandas as pd
 
 from touchdown.experiments.report.alpha import sweep_rows
 from touchdown.experiments.report.base import (
-    CLAIM_BOOT,
     Report,
     Rows,
     aligned,
@@ -19,7 +18,13 @@ from touchdown.experiments.report.base import (
     seeds_text,
     values_text,
 )
-from touchdown.experiments.report.claims import ClaimResult, Evidence, decide, not_tested
+from touchdown.experiments.report.claims import (
+    CLAIM_RESAMPLES,
+    ClaimResult,
+    Evidence,
+    decide,
+    not_tested,
+)
 from touchdown.paired import Contrast, spread_difference
 from touchdown.policies import PolicySpec
 
@@ -149,7 +154,8 @@ def spread_table(rows: Rows) -> pd.DataFrame:
 
 def _spread_table(rows: Rows) -> pd.DataFrame:
     cvar = _family(rows.tuning, "cvar", "alpha")
-    out = []
+    out: list[dict[str, object]] = []
+    contrasts: dict[tuple[int, str], Contrast] = {}
     for name in ENTROPIC:
         for (k, sigma, explore), keys in _family(rows.tuning, name, "beta").items():
             if (k, sigma, explore) not in cvar:
@@ -167,14 +173,22 @@ def _spread_table(rows: Rows) -> pd.DataFrame:
             }
             for metric, column in (("ce", "CE"), ("p1", "P1")):
                 ent, cv, diff = spread_difference(
-                    both[:, : len(keys)], both[:, len(keys) :], metric, rows.beta, CLAIM_BOOT
+                    both[:, : len(keys)],
+                    both[:, len(keys) :],
+                    metric,
+                    rows.beta,
+                    CLAIM_RESAMPLES,
+                    rows.seed,
                 )
                 for tag, c in (("β spread", ent), ("α spread", cv), ("β − α", diff)):
                     row[f"{column} {tag}"] = c.value
                     row[f"{column} {tag} lo"] = c.lo
                     row[f"{column} {tag} hi"] = c.hi
+                contrasts[(len(out), column)] = diff
             out.append(row)
-    return pd.DataFrame(out)
+    table = pd.DataFrame(out)
+    table.attrs["contrasts"] = contrasts  # (row, metric) → the β − α contrast, with its sample
+    return table
 
 
 def beta_product(report: Report, rows: Rows) -> list[ClaimResult]:
@@ -242,14 +256,10 @@ def claim_entropic_less_sensitive(rows: Rows) -> ClaimResult:
             text, "; ".join(missing) or "no β and α sweeps in the same regime and mode"
         )
     evidence = []
-    for row in spreads.to_dict("records"):
+    contrasts = spreads.attrs["contrasts"]
+    for n, row in enumerate(spreads.to_dict("records")):
         for metric in ("CE", "P1"):
-            contrast = Contrast(
-                int(row["grids"]),
-                float(row[f"{metric} β − α"]),
-                float(row[f"{metric} β − α lo"]),
-                float(row[f"{metric} β − α hi"]),
-            )
+            contrast = contrasts[(n, metric)]
             what = (
                 f"k={row['k']:g} {PolicySpec(str(row['score'])).label} {row['mode']}: "
                 f"{metric} spread β − α"

@@ -1,0 +1,101 @@
+"""Re-decide every claim of a results folder under bootstrap seeds 0–9 and count the verdicts
+that change (model §8; issue 19). A verdict must not depend on the bootstrap seed: the count
+printed last must be 0.
+
+Every claim the report decides is re-decided from the stored rows of ``OUT`` (no episode is
+run): the claims table (f), its re-test under ``gaussian`` (g), the physical-terrain claims (h)
+and the deployable planners' claims (i) — each where its rows exist, so a folder still being
+written is re-decided on what it holds. Run:
+``.venv/bin/python benchmarks/verdict_stability.py OUT [--seeds 10] [--claims REGEX]``
+(``--claims`` re-decides only the claims whose text matches REGEX, e.g. the ones that changed
+before; every product is still evaluated, only the table and the count are filtered).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import time
+from dataclasses import replace
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from touchdown.experiments.report import CLAIMS, load_rows  # noqa: E402
+from touchdown.experiments.report.base import Rows  # noqa: E402
+from touchdown.experiments.report.claims import (  # noqa: E402
+    CLAIM_RESAMPLES,
+    LEVEL,
+    MAX_RESAMPLES,
+    TOLERANCE,
+    ClaimResult,
+    evaluate,
+)
+from touchdown.experiments.report.deployable import deployable_claims  # noqa: E402
+from touchdown.experiments.report.physical import physical_claims  # noqa: E402
+
+
+def every_claim(rows: Rows) -> list[tuple[str, ClaimResult]]:
+    """(product, claim) for every claim the report decides on ``rows``."""
+    out = [("f", c) for c in evaluate(CLAIMS, rows)]
+    if "gaussian" in rows.sensors:
+        out += [("g", c) for c in evaluate(CLAIMS, rows.for_sensor("gaussian"))]
+    lunar = rows.all[(rows.all["terrain"] != "smooth") & (rows.all["role"] == "eval")]
+    if not lunar.empty:
+        out += [("h", c) for c in physical_claims(lunar, rows.beta, rows.seed)]
+    out += [("i", c) for c in deployable_claims(rows)]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print each claim's verdict under seed 0, the seeds under which it differs, and the
+    number of verdicts that changed; return 1 if any did.
+    """
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", help="a results folder (OUT of touchdown run)")
+    parser.add_argument("--seeds", type=int, default=10, help="bootstrap seeds 0 … N−1")
+    parser.add_argument("--claims", default="", help="only claims whose text matches REGEX")
+    args = parser.parse_args(argv)
+    wanted = re.compile(args.claims)
+    start = time.perf_counter()
+    base = load_rows(args.out)
+    print(f"# {args.out}: {len(base.all)} episodes; {CLAIM_RESAMPLES} resamples "
+          f"(doubled up to {MAX_RESAMPLES:,} near a threshold), "
+          f"level {LEVEL:g} per side (Holm), tie tolerance {TOLERANCE:g}")  # fmt: skip
+    decided: list[list[tuple[str, ClaimResult]]] = []
+    for seed in range(args.seeds):
+        tick = time.perf_counter()
+        decided.append(
+            [(p, c) for p, c in every_claim(replace(base, seed=seed, cache={}))
+             if wanted.search(c.claim)]
+        )  # fmt: skip
+        differ = [
+            c.claim for (_, c), (_, c0) in zip(decided[-1], decided[0], strict=True)
+            if c.verdict != c0.verdict
+        ]  # fmt: skip
+        print(
+            f"# seed {seed}: {len(decided[-1])} claims in {time.perf_counter() - tick:.1f} s, "
+            f"{len(differ)} verdicts differ from seed 0" + "".join(f"\n#   {c}" for c in differ),
+            flush=True,
+        )
+    first = decided[0]
+    changed = 0
+    print(f"| {'product':<7} | {'verdict (seed 0)':<28} | {'seeds that differ':<17} | claim")
+    print(f"|{'-' * 9}|{'-' * 30}|{'-' * 19}|{'-' * 40}")
+    for n, (product, claim) in enumerate(first):
+        moved = [s for s in range(1, args.seeds) if decided[s][n][1].verdict != claim.verdict]
+        changed += len(moved)
+        seeds = ", ".join(str(s) for s in moved) or "none"
+        print(f"| {product:<7} | {claim.verdict[:28]:<28} | {seeds:<17} | {claim.claim[:110]}")
+    close = sum("borderline at" in c.numbers for run in decided for _, c in run)
+    print(f"\nborderline claims (a piece within Monte Carlo error at {MAX_RESAMPLES:,} "
+          f"resamples, not resolved): {close} of {sum(len(run) for run in decided)}")  # fmt: skip
+    total = len(first) * (args.seeds - 1)
+    print(f"\nverdicts changed: {changed} of {total} (claims x seeds 1-{args.seeds - 1} "
+          f"against seed 0), in {time.perf_counter() - start:.0f} s")  # fmt: skip
+    return 1 if changed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

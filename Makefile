@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 DEMO_OUT ?= demo-out
 LINT_PATHS := src tests benchmarks examples
 
-.PHONY: demo test test-slow lint bench venv clean
+.PHONY: demo test test-slow test-browser lint bench venv clean mutate
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,11 +31,34 @@ test: lint
 test-slow: $(STAMP)
 	$(BIN)/pytest -q -m slow
 
+# The viewer in a real browser (tests/browser): Debian's chromium (installed with apt when
+# missing and we are root) driven by Playwright (the `browser` extra; never `playwright
+# install`). Without apt, root or the network the tests skip, each with a one-line reason.
+test-browser: $(STAMP)
+	@if [ -x /usr/bin/chromium ] || command -v chromium >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+	    >/dev/null 2>&1 || echo "test-browser: apt-get could not install chromium; browser tests will skip"; \
+	else echo "test-browser: no chromium, and no root apt-get to install it; browser tests will skip"; fi
+	@$(BIN)/python -m pip install --quiet -e '.[dev,browser]' \
+	  || echo "test-browser: could not install the browser extra; browser tests will skip"
+	$(BIN)/pytest -q -m browser tests/browser
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_time.py
 	$(BIN)/python benchmarks/mcts_time.py
 	$(BIN)/python benchmarks/sweep_time.py
 	$(BIN)/python benchmarks/dem_time.py
+
+# Mutation testing (issue 19), outside the default suite: mutmut over the modules and quick tests
+# listed in pyproject.toml's [tool.mutmut]; MUTANTS narrows it, e.g.
+# `make mutate MUTANTS='touchdown.dem.*'`. Single-threaded and niced by default (MUTATE_CPU).
+MUTANTS ?=
+MUTATE_CPU ?= 1
+mutate: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[mutate]'
+	taskset -c $(MUTATE_CPU) nice $(BIN)/mutmut run --max-children 1 $(MUTANTS)
+	$(BIN)/mutmut results
 
 clean:
 	rm -rf $(VENV) $(DEMO_OUT)

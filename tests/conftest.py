@@ -88,8 +88,7 @@ def lawless_sensor():
     """A registered sensor that changes nothing and declares no predictive law of its look
     (model §12): its name, unregistered again afterwards.
     """
-    from touchdown.sensors import register_sensor, sensor_for
-    from touchdown.sensors.base import SENSORS
+    from touchdown.sensors import register_sensor, unregister_sensor
 
     @register_sensor("lawless-test")
     class Lawless:
@@ -103,5 +102,4 @@ def lawless_sensor():
             return sigma
 
     yield "lawless-test"
-    SENSORS.pop("lawless-test")
-    sensor_for.cache_clear()
+    unregister_sensor("lawless-test")

@@ -116,7 +116,7 @@ def test_aliases_expand_in_experiment_files():
     ("changes", "needle"),
     [
         ({"params": {**BASE["params"], "z0": 7}}, "[params] z0 was 8, now 7"),
-        ({"study": [{**STUDY, "grids": 6}]}, "study 'main' grids was 4, now 6"),
+        ({"study": [{**STUDY, "grids": 3}]}, "study 'main' grids was 4, now 3"),
         (
             {"study": [{**STUDY, "policies": ["mean"]}]},
             "study 'main' policies was ['mean', 'oracle-exact'], now ['mean']",
@@ -252,3 +252,35 @@ def test_run_refuses_a_changed_resume_in_one_line_exit_2(tmp_path, capsys):
     lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(lines) == 1
     assert "[params] z0 was 6, now 7; resume refused" in lines[0]
+
+
+def test_include_appends_another_presets_studies_and_paper_large_leaves_them_out():
+    from touchdown.experiments.config import load_experiment
+
+    paper, deployable = load_experiment("paper"), load_experiment("deployable")
+    names = [s.name for s in deployable.studies]
+    assert paper.included == tuple(names)
+    assert [s for s in paper.studies if s.name in names] == list(deployable.studies)
+    large = load_experiment("paper-large")
+    assert not {s.name for s in large.studies} & set(names)
+    assert large.included == ()
+
+
+@pytest.mark.parametrize(
+    ("include", "needle"),
+    [
+        ('["nope"]', "'nope' is not a preset"),
+        ('["paper-large"]', "'paper-large' is not a preset"),
+        ('"quick"', "include must be a list of preset names"),
+        ('["quick"]', "study 'primary' of preset quick is defined twice"),
+    ],
+)
+def test_a_bad_include_is_one_line(include, needle):
+    import tomllib
+
+    data = tomllib.loads(
+        f'name = "mine"\ninclude = {include}\n'
+        '[[study]]\nname = "primary"\ngrids = 2\npolicies = ["mean"]\n'
+    )
+    with pytest.raises(TouchdownError, match=needle.replace("(", r"\(")):
+        parse_experiment(data, "mine.toml")

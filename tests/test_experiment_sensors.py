@@ -92,8 +92,11 @@ def test_calibration_must_be_a_bool() -> None:
 
 
 def test_a_study_that_runs_nothing_is_refused() -> None:
-    with pytest.raises(TouchdownError, match="runs nothing: none of its policies applies"):
+    with pytest.raises(TouchdownError, match="'decode' runs only under sensor designed"):
         experiment(sensors=["gaussian"], policies=["decode"])
+    # nor is a policy dropped silently from a study that runs others (issue 20, finding 8)
+    with pytest.raises(TouchdownError, match="'decode' runs only under sensor designed"):
+        experiment(sensors=["gaussian"])
 
 
 def test_shards_written_before_a_column_existed_read_with_its_default(tmp_path: Path) -> None:
@@ -101,8 +104,8 @@ def test_shards_written_before_a_column_existed_read_with_its_default(tmp_path: 
 
     from touchdown.results import load_results
 
-    run_experiment(experiment(sensors=["gaussian"]), tmp_path / "o", executor="serial",
-                   progress=False)  # fmt: skip
+    run_experiment(experiment(sensors=["gaussian"], policies=["mean"]), tmp_path / "o",
+                   executor="serial", progress=False)  # fmt: skip
     shard = sorted((tmp_path / "o" / "episodes").glob("*.parquet"))[0]
     pd.read_parquet(shard).drop(columns=["terrain"]).to_parquet(shard, index=False)
     rows = load_results(tmp_path / "o")

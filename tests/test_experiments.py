@@ -276,6 +276,7 @@ def test_sigkill_midway_then_resume_loses_and_doubles_nothing(tmp_path: Path) ->
 def test_report_is_built_from_the_stored_rows(tmp_path: Path) -> None:
     data = {
         **SMALL,
+        "products": ["a", "b", "c", "d", "e", "f"],  # 12x12 is not the paper's setup: asked for
         "study": [
             {**SMALL["study"][0], "k": [0, 15], "sigma_noise": [2.0, 5.0], "grids": 20,
              "block": 10,
@@ -330,12 +331,17 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path: Path, capsys) -> None:
 
 
 def test_report_of_an_experiment_without_the_papers_policies(tmp_path: Path) -> None:
-    data = {**SMALL, "study": [{**SMALL["study"][0], "sigma_noise": [1.0, 5.0],
-                                "policies": ["evar"]}]}  # fmt: skip
+    data = {**SMALL, "products": ["e", "f", "studies"],
+            "study": [{**SMALL["study"][0], "sigma_noise": [1.0, 5.0],
+                       "policies": ["evar"]}]}  # fmt: skip
     run_experiment(parse_experiment(data, "e"), tmp_path, executor="serial", progress=False)
     text = write_report(tmp_path).read_text()
-    assert "## (e) Heat maps over k × σ_noise\n\nMissing" in text
-    assert "not tested: no rows of mean" in text
+    # the sections and claims without their rows are listed once, at the end, not printed
+    assert "Missing" not in text and "not tested:" not in text and "## (e)" not in text
+    closing = text[text.index("## Not in this report") :]
+    assert "(e) Heat maps over k × σ_noise: needs `mean`" in closing
+    untested = pd.read_csv(tmp_path / "tables" / "claims_not_tested.csv")
+    assert untested["verdict"].str.contains("no rows of mean").any()
 
 
 def test_resume_with_another_block_size_is_refused(tmp_path: Path) -> None:

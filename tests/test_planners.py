@@ -233,9 +233,16 @@ def test_oracle_exact_is_the_brute_force_optimum(seed, brute):
     assert record.landing_value == pytest.approx(expected, abs=1e-12)
 
 
+#: Policies built from a file of their own (a trained agent, a searched score): their episodes
+#: are tested in test_learn.py, on files it makes.
+NEEDS_A_FILE = ("learned", "searched")
+
+
 def harness_specs():
     specs = []
     for name in policy_names():
+        if name in NEEDS_A_FILE:
+            continue
         if name.startswith("mcts"):
             specs.append(PolicySpec(name, iterations=20))
         else:

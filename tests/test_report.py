@@ -25,8 +25,10 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = {"rows": 12, "cols": 12, "z0": 10, "z_upd": 7}
 
 
-def _run(tmp_path: Path, study: dict) -> Path:
-    data = {"name": "mine", "params": TINY, "study": [study]}
+def _run(tmp_path: Path, study: dict, products: list[str] | None = None) -> Path:
+    data: dict = {"name": "mine", "params": TINY, "study": [study]}
+    if products:
+        data["products"] = products
     run_experiment(parse_experiment(data, "mine"), tmp_path, executor="serial", progress=False)
     return tmp_path
 
@@ -80,10 +82,9 @@ def test_report_of_two_regimes_without_the_headline(tmp_path: Path) -> None:
         versus = pd.read_csv(out / "tables" / f"{name}__vs_baseline.csv")
         assert set(versus["policy"]) == {"evar", "entropic-max:explore"}
         assert (versus["wins"] + versus["ties"] + versus["losses"] == 6).all()
-    # Claims at (15, 5) say what is missing rather than holding.
-    claims = pd.read_csv(out / "tables" / "claims.csv")
-    assert not (claims["verdict"] == "holds").any()
-    assert claims["verdict"].str.startswith("not tested: ").all()
+    # Not the paper's setup (12x12): no paper product, no claim, and no "Missing" line.
+    assert not (out / "tables" / "claims.csv").exists() and "## (a)" not in text
+    assert "Missing" not in text and "not tested" not in text
 
 
 def test_report_refuses_an_unknown_baseline(tmp_path: Path) -> None:
@@ -294,9 +295,12 @@ def test_sensing_product_under_both_sensors(tmp_path: Path) -> None:
              "policies": ["decode", "mean", "mcts-blackbox:iterations=20"]},
         ],
     }  # fmt: skip
+    data["products"] = ["a", "b", "c", "d", "e", "f", "g", "studies"]  # not the paper's setup
     run_experiment(parse_experiment(data, "s"), tmp_path, executor="serial", progress=False)
     text = write_report(tmp_path).read_text()
     assert "## (g) Sensing" in text and "Missing: no rows under" not in text
+    # asked for, the paper's products come under a heading that says they compare with it
+    assert text.index("## Compared with the paper") < text.index("### (a) Primary results")
     tables = tmp_path / "tables"
     primary = pd.read_csv(tables / "primary_gaussian.csv")
     rows = load_results(tmp_path)
@@ -315,9 +319,11 @@ def test_sensing_product_under_both_sensors(tmp_path: Path) -> None:
     calibration = pd.read_csv(tables / "sensing_calibration.csv")
     assert set(calibration["sensor"]) == {"designed", "gaussian"}
     assert ((calibration["coverage"] >= 0) & (calibration["coverage"] <= 1)).all()
-    claims = pd.read_csv(tables / "claims_gaussian.csv")
-    assert len(claims) == len(pd.read_csv(tables / "claims.csv"))
-    assert set(claims["changes"]) <= {"yes", "no"}
+    # (f) shows the claims tested here, (g) re-tests those; the others (all, on 6 grids of
+    # these policies) are listed once, at the end
+    assert not (tables / "claims.csv").exists() and not (tables / "claims_gaussian.csv").exists()
+    assert text.count("claims_not_tested.csv") == 1
+    assert len(pd.read_csv(tables / "claims_not_tested.csv")) > 10
 
 
 def test_cli_compare_and_report_with_a_baseline(tmp_path: Path, capsys) -> None:
@@ -336,7 +342,7 @@ def test_cli_compare_and_report_with_a_baseline(tmp_path: Path, capsys) -> None:
     readme.write_text(f"x\n{headline_block(ROOT / 'docs' / 'results')}\n")
     study = {"name": "s", "seed": 0, "grids": 2, "block": 2, "k": [15], "sigma_noise": [5.0],
              "policies": ["mean", "oracle-exact"]}  # fmt: skip
-    out_dir = _run(tmp_path / "run", study)
+    out_dir = _run(tmp_path / "run", study, products=["a", "studies"])
     assert main(["report", str(out_dir), "--readme", str(readme), "--baseline", "mean"]) == 0
     assert "over 2 grids" in readme_block(readme) and "| Mean |" in readme_block(readme)
 
@@ -344,7 +350,7 @@ def test_cli_compare_and_report_with_a_baseline(tmp_path: Path, capsys) -> None:
 def test_compute_time_median_is_over_all_decisions(tmp_path: Path) -> None:
     study = {"name": "t", "seed": 0, "grids": 4, "block": 2, "k": [15], "sigma_noise": [5.0],
              "policies": ["mean", "mcts-mean:iterations=30"]}  # fmt: skip
-    out = _run(tmp_path, study)
+    out = _run(tmp_path, study, products=["b"])
     write_report(out)
     table = pd.read_csv(out / "tables" / "compute_time.csv").set_index("policy")
     rows = load_results(out, decision_times=True)
@@ -360,10 +366,13 @@ def test_report_without_the_per_study_section(tmp_path: Path, capsys) -> None:
     from touchdown.cli import main
 
     out = _run(tmp_path, {"name": "s", "grids": 3, "block": 3, "regimes": [[4, 2]],
-                          "policies": ["mean", "cvar"]})  # fmt: skip
+                          "policies": ["mean", "cvar"]}, products=["a", "studies"])  # fmt: skip
     assert main(["report", str(out), "--no-studies"]) == 0
     text = (out / "REPORT.md").read_text()
-    assert "## Every study and regime" not in text and "## (a) Primary results" in text
+    assert "## Every study and regime" not in text
+    # (a) at (15, 5) has no rows here: left out, and listed once at the end
+    assert "## (a)" not in text and text.count("(a) Primary results") == 1
+    assert text.index("## Not in this report") < text.index("- (a) Primary results")
     assert not list((out / "tables").glob("study_*"))
     assert main(["report", str(out)]) == 0
     assert "## Every study and regime" in (out / "REPORT.md").read_text()

@@ -13,7 +13,13 @@ from touchdown.calibration import CoverageTally, altitude_band
 from touchdown.errors import TouchdownError
 from touchdown.grid import footprint_mask
 from touchdown.sensing import schedule
-from touchdown.sensors import SENSORS, measurement_variance, register_sensor, sensor_for
+from touchdown.sensors import (
+    SENSORS,
+    measurement_variance,
+    register_sensor,
+    sensor_for,
+    unregister_sensor,
+)
 from touchdown.terrain import Terrain
 
 
@@ -232,8 +238,7 @@ def test_custom_sensor_is_one_class_and_one_entry():
         assert rec.sensor == "blind-test"
         assert rec.to_json()["noise_seed"] == [0, 0]
     finally:
-        del SENSORS["blind-test"]
-        sensor_for.cache_clear()
+        unregister_sensor("blind-test")
 
 
 def test_terrain_seed_and_grid_round_trip_and_refusals(tmp_path):

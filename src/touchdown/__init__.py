@@ -5,7 +5,7 @@ from typing import Any
 from touchdown.env import SiteSelectionEnv
 from touchdown.errors import TouchdownError
 from touchdown.grid import ACTIONS
-from touchdown.metrics import Summary, certainty_equivalent
+from touchdown.metrics import Summary, certainty_equivalent, register_metric
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, OracleExact, Policy, oracle_exact_target
 from touchdown.policies import PolicySpec, build_policy, policy_names, register_policy
@@ -28,6 +28,8 @@ __version__ = "0.1.0"
 _RENDER_EXPORTS = ("frame_rgb", "replay_beliefs", "save_episode_picture", "summary_figure")
 #: The results API of :mod:`touchdown.results`, imported on first use (it needs pandas).
 _RESULTS_EXPORTS = ("Comparison", "compare", "load_results", "paired_table", "summarize")
+#: The viewer of :mod:`touchdown.viewer` (HTML pages), imported on first use.
+_VIEWER_EXPORTS = ("View", "view", "view_results")
 
 
 def __getattr__(name: str) -> Any:
@@ -39,7 +41,16 @@ def __getattr__(name: str) -> Any:
         from touchdown import results
 
         return getattr(results, name)
+    if name in _VIEWER_EXPORTS:
+        from touchdown import viewer
+
+        return getattr(viewer, name)
     raise AttributeError(f"module 'touchdown' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the lazily imported ones of ``__all__`` (``compare``, …)."""
+    return sorted(set(globals()) | set(__all__))
 
 
 __all__ = [
@@ -57,6 +68,7 @@ __all__ = [
     "Summary",
     "Terrain",
     "TouchdownError",
+    "View",
     "build_policy",
     "certainty_equivalent",
     "compare",
@@ -68,6 +80,7 @@ __all__ = [
     "oracle_exact_target",
     "paired_table",
     "policy_names",
+    "register_metric",
     "register_policy",
     "register_prior",
     "register_refinement",
@@ -80,4 +93,6 @@ __all__ = [
     "sense",
     "summarize",
     "summary_figure",
+    "view",
+    "view_results",
 ]

@@ -106,7 +106,7 @@ class SiteSelectionEnv(gym.Env[Observation, np.int64]):
         self._explicit = frozenset(params)
         # unknown generators refused when the environment is made, not at the first reset
         if generator is not None:
-            check_generator_options(generator, terrain_params or {})
+            check_generator_options(generator, terrain_params or {}, self.params)
         elif terrain_params:
             raise TouchdownError("terrain_params are the options of a generator: give generator")
         generator_named("prior", prior)
@@ -318,8 +318,20 @@ class PolicyAgent:
 
     def __init__(self, policy: PolicySpec | str, env: gym.Env[Any, Any]):
         self.spec = PolicySpec.parse(policy) if isinstance(policy, str) else policy
+        from gymnasium.vector import VectorEnv  # not while Gymnasium loads (the plugin hook)
+
+        if isinstance(env, VectorEnv):
+            raise TouchdownError(
+                f"PolicyAgent acts in one SiteSelectionEnv, not in a vector environment "
+                f"({type(env).__name__} of {env.num_envs}); make one agent per "
+                "sub-environment, e.g. [PolicyAgent(spec, e) for e in venv.envs]"
+            )
         self.env = env
         base = env.unwrapped
+        if not isinstance(base, SiteSelectionEnv):
+            raise TouchdownError(
+                f"PolicyAgent acts in a SiteSelectionEnv, got {type(base).__name__}"
+            )
         if isinstance(base, SiteSelectionEnv) and not applies_under(self.spec, base.params.sensor):
             raise TouchdownError(
                 f"policy {self.spec.key!r} does not run under the environment's sensor "

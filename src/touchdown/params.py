@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import difflib
 import math
 import numbers
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from touchdown.errors import TouchdownError
+from touchdown.sensor_names import check_sensor_name
 
 #: λ_explore chosen by the model §8 tuning protocol: the highest CE averaged over the four
 #: exploratory policies and the regimes (k, σ_noise) ∈ {4, 15} × {2, 5}, on 500 tuning grids
@@ -55,7 +55,7 @@ class Params:
         prior_smoothing: Std of the Gaussian filter of the default prior (cells), §2.
         prior_min: Minimum of the rescaled default prior, §2.
         prior_max: Maximum of the rescaled default prior, §2.
-        sensor: Sensor model of a look, a name of :data:`touchdown.sensors.SENSORS`, §10.
+        sensor: Sensor model of a look, a name of :data:`touchdown.sensor_names.SENSOR_NAMES`, §10.
 
     """
 
@@ -128,14 +128,7 @@ class Params:
         for ok, message in checks:
             if not ok:
                 raise TouchdownError(message)
-        from touchdown.sensors import SENSORS  # the registry imports this module
-
-        if not isinstance(self.sensor, str) or self.sensor not in SENSORS:
-            close = difflib.get_close_matches(str(self.sensor), list(SENSORS), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise TouchdownError(
-                f"unknown sensor {self.sensor!r}{hint} (known: {', '.join(SENSORS)})"
-            )
+        check_sensor_name(self.sensor)
         i, j = self.start_cell
         if not (0 <= i < self.rows and 0 <= j < self.cols):
             raise TouchdownError(f"start ({i}, {j}) is outside the {self.rows}x{self.cols} grid")

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.artist import Artist  # noqa: E402
 
 #: Policies that know more than the lander can (model §6): drawn apart as references.
 REFERENCE_POLICIES = ("mcts-oracle", "mcts-blackbox", "oracle-exact")
@@ -77,22 +78,28 @@ def primary_figure(
         ax.set_xlabel("landing value (higher is better)")
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(y, labels)
-    handles = [
-        plt.Rectangle((0, 0), 1, 1, color="tab:blue"),
-        plt.Rectangle((0, 0), 1, 1, color="tab:orange"),
-        plt.Rectangle((0, 0), 1, 1, facecolor="0.6", hatch="//", edgecolor="0.3"),
-        plt.Line2D([0], [0], color="tab:red", ls="--"),
-    ]
-    fig.legend(
-        handles,
-        [
-            "closed-form heuristic",
-            "MCTS (lander's belief)",
+    kinds = {
+        "reference" if is_reference(p) else ("mcts" if p.startswith("mcts") else "heuristic")
+        for p in table["policy"]
+    }
+    entries = [
+        ("heuristic", plt.Rectangle((0, 0), 1, 1, color="tab:blue"), "closed-form heuristic"),
+        ("mcts", plt.Rectangle((0, 0), 1, 1, color="tab:orange"), "MCTS (lander's belief)"),
+        (
+            "reference",
+            plt.Rectangle((0, 0), 1, 1, facecolor="0.6", hatch="//", edgecolor="0.3"),
             "high-information reference",
-            "Mean (greedy) baseline",
-        ],
+        ),
+    ]
+    # a legend entry for each kind of policy the table holds (no MCTS entry without MCTS)
+    shown: list[tuple[Artist, str]] = [(h, text) for kind, h, text in entries if kind in kinds]
+    if (table["policy"] == "mean").any():
+        shown.append((plt.Line2D([0], [0], color="tab:red", ls="--"), "Mean (greedy) baseline"))
+    fig.legend(
+        [h for h, _ in shown],
+        [text for _, text in shown],
         loc="lower center",
-        ncol=4,
+        ncol=len(shown),
         frameon=False,
     )
     fig.suptitle(title)

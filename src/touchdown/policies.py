@@ -8,8 +8,10 @@ CLI and experiment files: ``NAME[:explore][:alpha=A][:iterations=N]...``, e.g.
 
 from __future__ import annotations
 
+import dis
+import inspect
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -65,10 +67,12 @@ class PolicySpec:
     objective: str | None = None
     k_obs: float | None = None
     alpha_obs: float | None = None
+    options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.name not in POLICY_BUILDERS and self.name not in SCORES:
             raise TouchdownError(unknown_policy_message(self.name))
+        self._check_options()
         if self.alpha is not None and not 0 < self.alpha < 1:
             raise TouchdownError(f"alpha must be in (0, 1), got {self.alpha}")
         if self.iterations is not None and self.iterations < 1:
@@ -104,27 +108,79 @@ class PolicySpec:
         for setting, (applies, where) in _SETTING_APPLIES.items():
             value = getattr(self, setting)
             if value not in (None, False) and not applies(self):
+                own = _own_settings(self.name)
+                if own is not None:
+                    where = f"its own settings: {', '.join(own) or 'none'}"
+                elif setting in ("alpha", "beta") and _user_score(self) is not None:
+                    where = f"your score {_user_score(self)!r} never reads {setting}"
                 raise TouchdownError(
-                    f"{setting.replace('_', '-')} does not apply to policy {self.name!r} "
-                    f"(it applies to {where})"
+                    f"{setting.replace('_', '-')} does not apply to policy {self.name!r} ({where})"
                 )
+
+    def _check_options(self) -> None:
+        """The settings a user's policy declared (``register_policy(..., settings=...)``):
+        each given key must be one of them, and its value of the declared default's type.
+        """
+        options = tuple(self.options.items()) if isinstance(self.options, dict) else self.options
+        own = _own_settings(self.name) or {}
+        checked: dict[str, Any] = {}
+        for key, value in options:
+            if key not in own:
+                known = list(own)
+                raise TouchdownError(
+                    f"policy {self.name!r} takes no setting {key!r}{did_you_mean(key, known)} "
+                    f"(its settings: {', '.join(known) or 'none'})"
+                )
+            if key in checked:
+                raise TouchdownError(f"setting {key!r} of policy {self.name!r} is given twice")
+            checked[key] = _setting_value(self.name, key, value, own[key])
+        object.__setattr__(self, "options", tuple(sorted(checked.items())))
+
+    def option(self, key: str) -> Any:
+        """The value of a setting the policy declared: the spec's, else its default."""
+        own = _own_settings(self.name) or {}
+        field = key.replace("-", "_")
+        if field in _SPEC_FIELDS and field in own:  # a built-in setting it declared
+            value = getattr(self, field)
+            return own[field] if value is None else value
+        if key not in own:
+            raise TouchdownError(f"policy {self.name!r} declares no setting {key!r}")
+        return dict(self.options).get(key, own[key])
 
     @classmethod
     def parse(cls, text: str) -> PolicySpec:
         """Parse ``NAME[:explore][:key=value]...``; bad text raises one clear TouchdownError."""
         name, *parts = text.strip().split(":")
+        if not name:
+            raise TouchdownError(f"policy spec {text!r} has no policy name")
         kwargs: dict[str, Any] = {}
-        types = {f.name: f.type for f in fields(cls)}
+        own = _own_settings(name) or {}
+        options: dict[str, Any] = {}
+        types = {f.name: f.type for f in fields(cls) if f.name not in ("name", "options")}
         for part in parts:
             if part == "explore":
+                if "explore" in kwargs:
+                    raise TouchdownError(f"option 'explore' is given twice in {text!r}")
                 kwargs["explore"] = True
                 continue
             key, sep, value = part.partition("=")
-            key = key.replace("-", "_")
-            if not sep or key not in types or key in ("name", "explore"):
-                keys = [k.replace("_", "-") for k in types if k not in ("name", "explore")]
-                hint = did_you_mean(key.replace("_", "-"), [*keys, "explore"])
+            field = key.replace("-", "_")
+            if field in kwargs or key in options:
+                raise TouchdownError(f"option {key!r} is given twice in {text!r}")
+            if key in own and field not in types:
+                if not sep or not value:
+                    raise TouchdownError(f"setting {key!r} in {text!r} needs a value: {key}=VALUE")
+                options[key] = value
+                continue
+            if field in types and field != "explore" and (not sep or not value):
+                raise TouchdownError(
+                    f"policy option {key!r} in {text!r} needs a value: {key}=VALUE"
+                )
+            if not sep or field not in types or field == "explore":
+                keys = [k.replace("_", "-") for k in types if k != "explore"]
+                hint = did_you_mean(key, [*own, *keys, "explore"])
                 raise TouchdownError(f"bad policy option {part!r} in {text!r}{hint}")
+            key = field
             try:
                 if key in ("score", "objective"):
                     kwargs[key] = value
@@ -134,6 +190,8 @@ class PolicySpec:
                     kwargs[key] = float(value)
             except ValueError:
                 raise TouchdownError(f"bad value {value!r} for {key} in {text!r}") from None
+        if options:
+            kwargs["options"] = tuple(options.items())
         return cls(name=name, **kwargs)
 
     def with_(self, **changes: Any) -> PolicySpec:
@@ -164,6 +222,7 @@ class PolicySpec:
             value = getattr(self, field)
             if value is not None:
                 parts.append(f"{field.replace('_', '-')}={value}")
+        parts.extend(f"{key}={value}" for key, value in self.options)
         return ":".join(parts)
 
     @property
@@ -196,8 +255,15 @@ class PolicySpec:
             base = f"{base} ({self.objective})"
         if self.policy_seed is not None:
             base = f"{base} seed={self.policy_seed}"
+        for key, value in self.options:
+            base = f"{base} {key}={value}"
         return f"{base} expl" if self.explore else base
 
+
+#: The settings fields of a spec (besides its name and a user policy's own ``options``).
+_SPEC_FIELDS = frozenset(f.name for f in fields(PolicySpec)) - {"name", "options"}
+#: The built-in settings a user's policy may declare as its own.
+_USER_FIELDS = ("alpha", "iterations", "exploration_constant", "beta")
 
 #: Built-in scores that never read α (so ``alpha`` does not apply to a policy using them).
 _ALPHA_FREE_SCORES = frozenset(
@@ -219,13 +285,63 @@ def policy_score(spec: PolicySpec) -> str | None:
 
 
 def _is_custom(spec: PolicySpec) -> bool:
-    """A policy registered by a user: touchdown cannot tell which settings it reads."""
+    """A policy registered by a user: its builder may read settings touchdown does not know."""
     return spec.name in POLICY_BUILDERS and spec.name not in _BUILTIN_POLICIES
 
 
-def _alpha_applies(spec: PolicySpec) -> bool:
+def _own_settings(name: str) -> dict[str, Any] | None:
+    """The settings a user's policy declared (key → default), ``None`` if it declared none."""
+    return POLICY_SETTINGS.get(name)
+
+
+def _custom_reads(spec: PolicySpec, setting: str) -> bool:
+    """Whether a user's policy takes the built-in ``setting``: one that declared its settings
+    takes only those; one that declared none may read any (touchdown cannot tell).
+    """
+    own = _own_settings(spec.name)
+    return own is None or setting in own
+
+
+def _user_score(spec: PolicySpec) -> str | None:
+    """The name of the user's own score ``spec`` ranks cells with, if it is one."""
     score = policy_score(spec)
-    return _is_custom(spec) or (score is not None and score not in _ALPHA_FREE_SCORES)
+    if score is None or score not in SCORES or SCORES[score] in BUILTIN_SCORES:
+        return None
+    return score
+
+
+def reads_argument(fn: Callable[..., Any], name: str) -> bool:
+    """Whether the function ``fn`` ever reads its argument ``name`` (from its byte code): a
+    score of the user's own is called with ``alpha`` and ``beta`` and may ignore either. A
+    callable whose code cannot be read, or that takes ``**kwargs``, may read anything.
+    """
+    code = getattr(fn, "__code__", None)
+    if code is None:
+        code = getattr(vars(type(fn)).get("__call__"), "__code__", None)
+    if code is None or code.co_flags & inspect.CO_VARKEYWORDS:
+        return True
+    if name in code.co_cellvars:  # read by a nested function
+        return True
+    for ins in dis.get_instructions(code):
+        if ins.opname.startswith(("LOAD_FAST", "LOAD_DEREF", "LOAD_CLOSURE", "DELETE_FAST")):
+            value = ins.argval
+            if value == name or (isinstance(value, tuple) and name in value):
+                return True
+    return False
+
+
+def _score_reads(spec: PolicySpec, setting: str) -> bool:
+    score = _user_score(spec)
+    return score is not None and reads_argument(SCORES[score], setting)
+
+
+def _alpha_applies(spec: PolicySpec) -> bool:
+    if _is_custom(spec):
+        return _custom_reads(spec, "alpha")
+    if _user_score(spec) is not None:
+        return _score_reads(spec, "alpha")
+    score = policy_score(spec)
+    return score is not None and score not in _ALPHA_FREE_SCORES
 
 
 #: Built-in scores that read β (the entropic certainty-equivalents of §4).
@@ -233,12 +349,27 @@ _BETA_SCORES = _ALPHA_FREE_SCORES - {"mean"}
 
 
 def _beta_applies(spec: PolicySpec) -> bool:
-    # a score of the user's own may read β: touchdown cannot tell
-    return spec.name in _BETA_SCORES or SCORES.get(spec.name) not in (None, *BUILTIN_SCORES)
+    if _is_custom(spec):
+        return "beta" in (_own_settings(spec.name) or {})  # only when declared, as before
+    return spec.name in _BETA_SCORES or (
+        spec.name in SCORES
+        and SCORES[spec.name] not in BUILTIN_SCORES
+        and _score_reads(spec, "beta")
+    )
 
 
 def _mcts(spec: PolicySpec) -> bool:
-    return _is_custom(spec) or spec.name.startswith("mcts-") or spec.name == "pomcpow"
+    return spec.name.startswith("mcts-") or spec.name == "pomcpow"
+
+
+def _iterations_apply(spec: PolicySpec) -> bool:
+    return _custom_reads(spec, "iterations") if _is_custom(spec) else _mcts(spec)
+
+
+def _constant_applies(spec: PolicySpec) -> bool:
+    if _is_custom(spec):
+        return _custom_reads(spec, "exploration_constant")
+    return _mcts(spec)
 
 
 #: The objectives of the deployable planners of §12: the metric's entropic utility of v, or
@@ -258,8 +389,8 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
         _alpha_applies,
         "cvar, evar, mcts-cvar, and mcts-blackbox/mcts-belief with score=cvar or evar",
     ),
-    "iterations": (_mcts, "mcts-* policies and pomcpow"),
-    "exploration_constant": (_mcts, "mcts-* policies and pomcpow"),
+    "iterations": (_iterations_apply, "mcts-* policies and pomcpow"),
+    "exploration_constant": (_constant_applies, "mcts-* policies and pomcpow"),
     "score": (lambda s: s.name in SAMPLING_POLICIES, "mcts-blackbox and mcts-belief"),
     "policy_seed": (
         lambda s: s.name in SAMPLING_POLICIES or s.name in DEPLOYABLE_POLICIES,
@@ -282,9 +413,15 @@ _SETTING_APPLIES: dict[str, tuple[Callable[[PolicySpec], bool], str]] = {
 def unknown_policy_message(name: str) -> str:
     """The one line that refuses an unknown policy name: a suggestion, names and aliases."""
     known = policy_names()
+    hint = did_you_mean(name, [*known, *POLICY_ALIASES])
+    own = (
+        ""
+        if hint
+        else "; a policy of your own is known once its module is imported: --import MODULE"
+    )
     return (
-        f"unknown policy {name!r}{did_you_mean(name, [*known, *POLICY_ALIASES])} "
-        f"(known: {', '.join(known)}; aliases: {', '.join(POLICY_ALIASES)})"
+        f"unknown policy {name!r}{hint} "
+        f"(known: {', '.join(known)}; aliases: {', '.join(POLICY_ALIASES)}{own})"
     )
 
 
@@ -319,6 +456,10 @@ POLICY_BUILDERS: dict[str, Builder] = {}
 
 #: Policies that apply only under some sensor models (§10, §11): name → those sensors.
 POLICY_SENSORS: dict[str, tuple[str, ...]] = {}
+#: The settings a user's policy declared: name → {key: default}.
+POLICY_SETTINGS: dict[str, dict[str, Any]] = {}
+#: Types a declared setting's default may have (its spec value is read as that type).
+_SETTING_TYPES = (bool, int, float, str)
 
 
 def register_policy(
@@ -326,15 +467,74 @@ def register_policy(
     builder: Builder,
     label: str | None = None,
     sensors: tuple[str, ...] | None = None,
+    settings: Mapping[str, Any] | None = None,
 ) -> None:
     """Register a policy name (one line per new planner); ``sensors`` names the only sensor
     models it applies under (``None``: every sensor).
+
+    ``settings`` declares the policy's own keys with their defaults, e.g.
+    ``settings={"width": 1}``: the spec ``NAME:width=2`` then builds it with
+    ``spec.option("width") == 2`` (read as the default's type: bool, int, float or str), a
+    misspelt key is refused with a suggestion, and a built-in setting (``alpha``,
+    ``iterations``, ``exploration_constant``, ``beta``) applies only if declared too (its
+    value is then the spec's field, e.g. ``spec.alpha``). Without ``settings`` the policy takes
+    no keys of its own, and ``alpha``, ``iterations`` and ``exploration_constant``.
     """
+    if settings is not None:
+        declared = dict(settings)
+        for key, default in declared.items():
+            if not isinstance(key, str) or not key or any(c in key for c in ":=,"):
+                raise TouchdownError(f"policy {name!r}: bad setting name {key!r}")
+            field = key.replace("-", "_")
+            if field in _SPEC_FIELDS:
+                if field not in _USER_FIELDS:
+                    raise TouchdownError(
+                        f"policy {name!r}: setting {key!r} is touchdown's own; a policy of "
+                        f"your own may declare {', '.join(_USER_FIELDS)} among its settings"
+                    )
+                continue
+            if default is not None and not isinstance(default, _SETTING_TYPES):
+                raise TouchdownError(
+                    f"policy {name!r}: the default of setting {key!r} must be a bool, int, "
+                    f"float or str, got {type(default).__name__}"
+                )
+        POLICY_SETTINGS[name] = {
+            (k.replace("-", "_") if k.replace("-", "_") in _SPEC_FIELDS else k): v
+            for k, v in declared.items()
+        }
+    else:
+        POLICY_SETTINGS.pop(name, None)
     POLICY_BUILDERS[name] = builder
     if label is not None:
         LABELS[name] = label
     if sensors is not None:
         POLICY_SENSORS[name] = tuple(sensors)
+
+
+def _setting_value(policy: str, key: str, value: Any, default: Any) -> Any:
+    """A declared setting's value, read as its default's type (text from a spec is parsed)."""
+    kind = type(default) if default is not None else str
+    if isinstance(value, str) and kind is not str:
+        text = value.strip().lower()
+        try:
+            if kind is bool:
+                if text not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError(value)
+                return text in ("true", "1", "yes")
+            return kind(value)
+        except ValueError:
+            raise TouchdownError(
+                f"bad value {value!r} for setting {key!r} of policy {policy!r} "
+                f"({'an' if kind is int else 'a'} {kind.__name__}, like its default {default!r})"
+            ) from None
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise TouchdownError(
+            f"bad value {value!r} for setting {key!r} of policy {policy!r} "
+            f"({'an' if kind is int else 'a'} {kind.__name__}, like its default {default!r})"
+        )
+    return value
 
 
 def applies_under(spec: PolicySpec, sensor: str) -> bool:
@@ -463,7 +663,7 @@ def expand_policies(items: Iterable[str]) -> list[PolicySpec]:
     specs: list[PolicySpec] = []
     for item in (str(part).strip() for part in items):
         if not item:
-            continue
+            raise TouchdownError("an empty policy spec in the list (a stray comma?)")
         if item in POLICY_ALIASES:
             specs.extend(PolicySpec.parse(p) for p in POLICY_ALIASES[item])
         else:

@@ -33,6 +33,10 @@ column              unit     meaning
 ``cover_n_b``       pairs    calibration studies only: (look, cell) pairs sensed at altitude
                              band b = 0 … 3 with 0 < σ < σ_noise (model §10)
 ``cover_hit_b``     pairs    of those, how many have |Y − μ| ≤ 1.6448536·σ (central 90 %)
+``window_i``        cell     studies of one DEM (terrain ``dem``) only: the row of the window's
+``window_j``                 first cell, and its column, in the DEM's grid of cells
+``start_i``         cell     the same studies: the episode's start cell within the window
+``start_j``
 ==================  =======  ==================================================================
 
 Rows written before a column existed get its default: ``sensor = "designed"``,
@@ -42,22 +46,31 @@ Rows written before a column existed get its default: ``sensor = "designed"``,
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import overload
+from typing import Any, overload
 
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
 from touchdown.errors import TouchdownError
-from touchdown.metrics import Summary
+from touchdown.metrics import (
+    HAZARD_TAU_SMOOTH,
+    METRICS,
+    Summary,
+    chosen_metrics,
+    hazard_threshold,
+    paired_difference,
+    summary_columns,
+)
 from touchdown.metrics import summarize as summarize_values
-from touchdown.paired import N_BOOT, paired_compare
+from touchdown.paired import N_BOOT, TIE_TOLERANCE
 from touchdown.params import Params
 from touchdown.policies import PolicySpec, distinct_policies
-from touchdown.sweep import episode_rows, summary_table
+from touchdown.sweep import summary_table, terrain_rows
+from touchdown.terrain import terrain_choices
 
 #: Columns a row gets when the code that wrote it predates them, with their value.
 DEFAULTS = {"sensor": "designed", "terrain": "smooth"}
@@ -151,6 +164,8 @@ def summarize(
     by: Sequence[str] | None = ...,
     n_boot: int = ...,
     seed: int = ...,
+    metrics: Sequence[str] | None = ...,
+    tau: float | None = ...,
 ) -> pd.DataFrame: ...
 
 
@@ -161,6 +176,8 @@ def summarize(  # type: ignore[overload-cannot-match]
     by: Sequence[str] | None = ...,
     n_boot: int = ...,
     seed: int = ...,
+    metrics: Sequence[str] | None = ...,
+    tau: float | None = ...,
 ) -> Summary: ...
 
 
@@ -170,9 +187,16 @@ def summarize(
     by: Sequence[str] | None = None,
     n_boot: int = 1000,
     seed: int = 0,
+    metrics: Sequence[str] | None = None,
+    tau: float | None = None,
 ) -> pd.DataFrame | Summary:
-    """The §7 table of episode ``rows``: per group of ``by``, n, mean, P1, CE (95 % bootstrap
-    intervals), P5, minimum, std and decision time, in first-seen order.
+    """The §7 table of episode ``rows``: per group of ``by``, n, every registered metric of
+    :mod:`touchdown.metrics` (mean, P1, CE, hazard rate, and any of yours) with its 95 %
+    bootstrap interval, P5, minimum, std and decision time, in first-seen order.
+
+    ``metrics`` names the metrics to show (every registered one if None); ``tau`` is the
+    hazard threshold of ``hazard-rate`` (default: the rows' terrain's, 0 on the default
+    terrain and −10 on a DEM terrain, :func:`touchdown.metrics.hazard_threshold`).
 
     Each group counts an episode once: rows of one policy on one world (:data:`WORLD`) that
     several studies hold (a study that reuses another's episodes, the calibration copy of a
@@ -185,8 +209,12 @@ def summarize(
     Given an array of landing values instead of rows, the :class:`~touchdown.Summary` of
     those values (:func:`touchdown.metrics.summarize`).
     """
+    _check_metrics(metrics)
     if not isinstance(rows, pd.DataFrame):
-        return summarize_values(rows, beta, n_boot=n_boot, seed=seed)
+        return summarize_values(
+            rows, beta, n_boot=n_boot, seed=seed, tau=HAZARD_TAU_SMOOTH if tau is None else tau,
+            metrics=metrics,
+        )  # fmt: skip
     if rows.empty:
         raise TouchdownError("no rows to summarize")
     rows = with_defaults(rows)
@@ -199,18 +227,43 @@ def summarize(
     if missing:
         raise TouchdownError(f"rows lack column {missing[0]!r}")
     rows = once_per_world(rows, by)
-    if (n_boot, seed) == (1000, 0):
-        return summary_table(rows, beta, by=by)
-    out = []
-    for keys, group in rows.groupby(list(by), sort=False, dropna=False):
-        keys = keys if isinstance(keys, tuple) else (keys,)
-        row: dict[str, object] = dict(zip(by, keys, strict=True))
-        if "label" in group:
-            row["label"] = group["label"].iloc[0]
-        values = group["landing_value"].to_numpy()
-        row.update(summarize_values(values, beta, n_boot=n_boot, seed=seed).to_dict())
-        out.append(row)
+    try:
+        if (n_boot, seed) == (1000, 0):
+            return summary_table(rows, beta, by=by, tau=tau, metrics=metrics)
+        out = []
+        for keys, group in rows.groupby(list(by), sort=False, dropna=False):
+            keys = keys if isinstance(keys, tuple) else (keys,)
+            row: dict[str, object] = dict(zip(by, keys, strict=True))
+            if "label" in group:
+                row["label"] = group["label"].iloc[0]
+            values = group["landing_value"].to_numpy()
+            here = _tau(group) if tau is None else tau
+            row.update(
+                summarize_values(
+                    values, beta, n_boot=n_boot, seed=seed, tau=here, metrics=metrics
+                ).to_dict()
+            )
+            out.append(row)
+    except ValueError as exc:  # terrains of two hazard thresholds pooled in one group
+        raise TouchdownError(str(exc)) from None
     return pd.DataFrame(out)
+
+
+def _check_metrics(metrics: Sequence[str] | None) -> None:
+    """Refuse an unknown metric name in one line, with the known ones."""
+    if metrics is None:
+        return
+    try:
+        chosen_metrics(metrics)
+    except ValueError as exc:
+        raise TouchdownError(str(exc)) from None
+
+
+def _tau(rows: pd.DataFrame) -> float:
+    """The hazard threshold of ``rows``' terrain (:func:`touchdown.metrics.hazard_threshold`)."""
+    if "terrain" not in rows:
+        return HAZARD_TAU_SMOOTH
+    return hazard_threshold(set(rows["terrain"].fillna("smooth")))
 
 
 def physical_regimes(rows: pd.DataFrame) -> pd.DataFrame:
@@ -263,18 +316,23 @@ def paired_table(
     by: Sequence[str] = ("k", "sigma_noise", "sensor", "terrain"),
     n_boot: int = N_BOOT,
     seed: int = 0,
+    metrics: Sequence[str] | None = None,
+    tau: float | None = None,
 ) -> pd.DataFrame:
     """Every policy against ``baseline`` on the grids both ran (same world, §2 and §10).
 
     One row per (group of ``by``, policy ≠ baseline): grids compared, win/tie/loss counts
     (policy higher / equal / lower than the baseline on a grid) and the differences
-    policy − baseline of mean, P1 and CE (CE at the metric's ``beta``) with paired-bootstrap
-    95 % intervals that resample grids.
+    policy − baseline of every registered metric (mean, P1, CE at the metric's ``beta``,
+    hazard rate at ``tau``, and any of yours; or those ``metrics`` names) with
+    paired-bootstrap 95 % intervals that resample grids. A lower hazard rate is better: its
+    difference is negative where the policy lands on hazards less often.
 
     Raises:
         TouchdownError: ``baseline`` is not among the rows' policies.
 
     """
+    _check_metrics(metrics)
     rows = with_defaults(rows)
     key = _policy_key(baseline, set(rows["policy"]))
     world = [c for c in WORLD if c in rows]
@@ -290,28 +348,43 @@ def paired_table(
         base = group[group["policy"] == key].drop_duplicates(world)
         if base.empty:
             continue
+        try:
+            here = _tau(group) if tau is None else tau
+        except ValueError as exc:
+            raise TouchdownError(str(exc)) from None
         for policy, other in group[group["policy"] != key].groupby("policy", sort=False):
             merged = base.merge(other.drop_duplicates(world), on=world, suffixes=("_b", ""))
             if merged.empty:
                 continue
-            result = paired_compare(
-                merged["landing_value"].to_numpy(),
-                merged["landing_value_b"].to_numpy(),
-                beta,
-                n_boot=n_boot,
-                seed=seed,
-            )
+            a = merged["landing_value"].to_numpy(dtype=np.float64)
+            b = merged["landing_value_b"].to_numpy(dtype=np.float64)
+            diff = a - b
+            ties = np.abs(diff) <= TIE_TOLERANCE
             row: dict[str, object] = dict(zip(group_cols, keys, strict=True))
             row.update(
                 {
                     "policy": policy,
                     "label": other["label"].iloc[0],
                     "baseline": key,
-                    **{("grids" if n == "n" else n): v for n, v in result.to_dict().items()},
+                    "grids": len(merged),
+                    "wins": int(np.sum((diff > 0) & ~ties)),
+                    "ties": int(np.sum(ties)),
+                    "losses": int(np.sum((diff < 0) & ~ties)),
+                    **paired_difference(a, b, beta, here, n_boot, seed, metrics),
                 }
             )
             out.append(row)
     return pd.DataFrame(out)
+
+
+def paired_columns(table: pd.DataFrame) -> list[str]:
+    """The columns of a :func:`paired_table` a report shows: who, grids, win/tie/loss and
+    every metric's difference with its interval (registry order).
+    """
+    lead = ["label", "policy", "grids", "wins", "ties", "losses"]
+    return [c for c in lead if c in table] + summary_columns(
+        [c for c in table.columns if c not in ("p5", "minimum", "std")]
+    )
 
 
 def _policy_key(name: str, present: set[str]) -> str:
@@ -340,6 +413,9 @@ def compare(
     seed: int = 0,
     baseline: str | None = None,
     n_boot: int = N_BOOT,
+    terrain: str | Iterable[str | tuple[str, Mapping[str, Any]]] | None = None,
+    terrain_params: Mapping[str, Any] | None = None,
+    dem: str | Path | None = None,
 ) -> Comparison:
     """Run ``policies`` on the same grids of one regime, in memory (model §2, §8).
 
@@ -350,9 +426,19 @@ def compare(
         seed: Base seed of the grids.
         baseline: A policy to compare every other one with, paired on grids.
         n_boot: Bootstrap resamples of the paired intervals.
+        terrain: A whole-terrain generator (``smooth``, the default; ``lunar``; ``dem``) or
+            a list of them (names, or (name, options) pairs): every policy runs on the same
+            grid numbers of each, told apart by the ``terrain`` column.
+        terrain_params: The options of the one generator besides ``smooth``, e.g.
+            ``{"rock_abundance": 0.05}`` for ``lunar`` or ``{"starts": "random"}`` for a DEM.
+        dem: A GeoTIFF DEM: the ``dem`` site of that file (:mod:`touchdown.dem.site`): grid g
+            is one of its windows of ``params.rows × params.cols`` cells, from one of its
+            start cells, under grid g's observation noise; the rows say which window
+            (``window_i``, ``window_j``) and start (``start_i``, ``start_j``).
 
     """
     params = params or Params()
+    terrains = terrain_choices(terrain, terrain_params, dem, params)
     specs = [p if isinstance(p, PolicySpec) else PolicySpec.parse(p) for p in policies]
     if not specs:
         raise TouchdownError("no policies given")
@@ -362,7 +448,7 @@ def compare(
         raise TouchdownError("no grids given")
     if len(set(grid_ids)) != len(grid_ids):
         raise TouchdownError("a grid is listed twice")
-    frame = pd.DataFrame(episode_rows(params, specs, seed, grid_ids))
+    frame = pd.DataFrame(terrain_rows(params, specs, seed, grid_ids, terrains))
     frame.insert(0, "study", "compare")
     frame.insert(1, "role", "eval")
     frame.insert(2, "seed", seed)
@@ -379,26 +465,26 @@ def compare(
 
 
 def format_paired(table: pd.DataFrame) -> str:
-    """A plain-text table of :func:`paired_table`: win/tie/loss and the differences with
-    intervals, led by the regime columns that take more than one value in ``table``.
+    """A plain-text table of :func:`paired_table`: win/tie/loss and the difference of every
+    metric it holds with its interval, led by the regime columns that take more than one
+    value in ``table``.
     """
     regime = [c for c in REGIME if c in table and table[c].nunique(dropna=False) > 1]
     widths = {c: max(len(c), *(len(_text(v)) for v in table[c])) for c in regime}
     lead = "".join(f"{c:<{widths[c]}} " for c in regime)
-    head = (
-        f"{lead}{'policy':<22} {'W/T/L':>14} {'Δmean [95% CI]':>24} {'ΔP1 [95% CI]':>24}"
-        f" {'ΔCE [95% CI]':>24}"
+    shown = [m for m in METRICS.values() if m.column in table]
+    head = f"{lead}{'policy':<22} {'W/T/L':>14} " + " ".join(
+        f"{'Δ' + m.label + ' [95% CI]':>24}" for m in shown
     )
     lines = [head, "-" * len(head)]
-    for row in table.itertuples():
-        wtl = f"{row.wins}/{row.ties}/{row.losses}"
+    for row in table.to_dict("records"):
+        wtl = f"{row['wins']}/{row['ties']}/{row['losses']}"
         cells = [
-            f"{getattr(row, m):+7.3f} [{getattr(row, m + '_lo'):+6.2f},"
-            f"{getattr(row, m + '_hi'):+6.2f}]"
-            for m in ("mean", "p1", "ce")
+            f"{row[m.column]:+7.3f} [{row[m.column + '_lo']:+6.2f},{row[m.column + '_hi']:+6.2f}]"
+            for m in shown
         ]
-        lead = "".join(f"{_text(getattr(row, c)):<{widths[c]}} " for c in regime)
-        lines.append(f"{lead}{row.label:<22} {wtl:>14} " + " ".join(f"{c:>24}" for c in cells))
+        lead = "".join(f"{_text(row[c]):<{widths[c]}} " for c in regime)
+        lines.append(f"{lead}{row['label']:<22} {wtl:>14} " + " ".join(f"{c:>24}" for c in cells))
     return "\n".join(lines)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from touchdown.calibration import BANDS, CoverageTally
-from touchdown.metrics import summarize
+from touchdown.metrics import hazard_threshold, summarize
 from touchdown.params import Params
 from touchdown.planners import oracle_exact_target
 from touchdown.policies import PolicySpec
@@ -43,6 +43,11 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "terrain",
     "step_ms",
 )
+
+
+#: Columns of the rows of a DEM site's windows (:mod:`touchdown.dem.site`): the window's
+#: first cell in the DEM's grid of cells and the episode's start cell within the window.
+SITE_COLUMNS: tuple[str, ...] = ("window_i", "window_j", "start_i", "start_j")
 
 
 #: Calibration columns of a study that asks for them (model §10, :mod:`touchdown.calibration`).
@@ -99,6 +104,10 @@ def episode_rows(
             run_params = land.params_for(params)
             plans = _plans(specs, run_params, batched)
             _run_block(run_params, specs, plans, [grid], [land], n, calibration, rows_of, label)
+            if land.window is not None:  # a window of a DEM site: which one, from where
+                site = dict(zip(SITE_COLUMNS, (*land.window, *run_params.start_cell), strict=True))
+                for s in range(len(specs)):
+                    rows_of[(n, s)].update(site)
         return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
     plans = _plans(specs, params, batched and bool(grids))
     chunk = _chunk_size(params)
@@ -107,6 +116,24 @@ def episode_rows(
         terrains = [make_terrain(params, seed, grid) for grid in block]
         _run_block(params, specs, plans, block, terrains, lo, calibration, rows_of, terrain)
     return [rows_of[(g, s)] for g in range(len(grids)) for s in range(len(specs))]
+
+
+def terrain_rows(
+    params: Params,
+    specs: Sequence[PolicySpec],
+    seed: int,
+    grids: Iterable[int],
+    terrains: Sequence[tuple[str, Mapping[str, Any]]] = (("smooth", {}),),
+) -> list[dict[str, Any]]:
+    """:func:`episode_rows` on each terrain of ``terrains`` in turn (a generator name and its
+    options, :func:`touchdown.terrain.terrain_choices`): the same grid numbers on each; the
+    rows' ``terrain`` column tells them apart.
+    """
+    grids = list(grids)
+    rows: list[dict[str, Any]] = []
+    for name, options in terrains:
+        rows.extend(episode_rows(params, specs, seed, grids, terrain=name, terrain_options=options))
+    return rows
 
 
 class _KeptTerrains:
@@ -283,16 +310,29 @@ def _row(
 
 
 def summary_table(
-    episodes: pd.DataFrame, beta: float, by: Sequence[str] = ("policy",)
+    episodes: pd.DataFrame,
+    beta: float,
+    by: Sequence[str] = ("policy",),
+    tau: float | None = None,
+    metrics: Sequence[str] | None = None,
 ) -> pd.DataFrame:
-    """One row per group of ``by``: the §7 metrics of its landing values, in first-seen order."""
+    """One row per group of ``by``: the §7 metrics of its landing values (every registered
+    metric of :mod:`touchdown.metrics`, or ``metrics``), in first-seen order. The hazard
+    threshold ``tau`` defaults to the rows' terrain's (:func:`~touchdown.metrics.hazard_threshold`).
+    """
     out = []
     for keys, group in episodes.groupby(list(by), sort=False, dropna=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
         row = dict(zip(by, keys, strict=True))
         if "label" in group:
             row["label"] = group["label"].iloc[0]
-        row.update(summarize(group["landing_value"].to_numpy(), beta).to_dict())
+        if tau is None:
+            terrains = group["terrain"].fillna("smooth") if "terrain" in group else ["smooth"]
+            here = hazard_threshold(set(terrains))
+        else:
+            here = tau
+        values = group["landing_value"].to_numpy()
+        row.update(summarize(values, beta, tau=here, metrics=metrics).to_dict())
         row["step_ms_mean"] = float(np.mean(group["step_ms_mean"]))
         row["step_ms_median"] = float(np.median(group["step_ms_median"]))
         out.append(row)

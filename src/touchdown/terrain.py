@@ -37,7 +37,11 @@ TERRAIN_GENERATORS: dict[str, TerrainGenerator] = {}
 GENERATOR_READS: dict[str, tuple[str, ...]] = {}
 #: The options check of a whole-terrain generator that registered one
 #: (``register_generator(name, check=...)``): it raises a one-line error for bad options.
-GENERATOR_CHECKS: dict[str, Callable[[dict[str, Any]], object]] = {}
+#: A check of two arguments is also given the problem parameters when they are known.
+GENERATOR_CHECKS: dict[str, Callable[..., object]] = {}
+#: Whole-terrain generators that take the grid number (``grid=g``) besides its stream: a
+#: site (:mod:`touchdown.dem.site`) maps grid g to one of its windows and start cells.
+INDEXED_GENERATORS: set[str] = set()
 #: Optional hazard layers of a terrain built from a DEM (``[rows, cols]``, NaN = no data).
 HAZARD_LAYERS = ("slope_deg", "roughness_m")
 
@@ -64,7 +68,7 @@ def register_refinement(name: str) -> Callable[[Generator], Generator]:
 
 #: Built-in generators that live in their own package, imported on first use (the DEM
 #: machinery pulls in more than the default terrain needs).
-_LAZY_GENERATORS = {"lunar": "touchdown.dem.lunar"}
+_LAZY_GENERATORS = {"lunar": "touchdown.dem.lunar", "dem": "touchdown.dem.site"}
 
 
 def terrain_generators() -> dict[str, TerrainGenerator]:
@@ -77,15 +81,22 @@ def terrain_generators() -> dict[str, TerrainGenerator]:
     return TERRAIN_GENERATORS
 
 
-def check_generator_options(name: str, options: Mapping[str, Any]) -> None:
+def check_generator_options(
+    name: str, options: Mapping[str, Any], params: Params | None = None
+) -> None:
     """Refuse, in one line, options the whole-terrain generator ``name`` does not take: by
     the check it registered, else by its signature ``fn(rng, params, ...)`` (one with
-    ``**options`` and no registered check checks its own when it is called).
+    ``**options`` and no registered check checks its own when it is called). A registered
+    check of two arguments is given ``params`` too when they are known (a site checks that
+    the grid fits its DEM).
     """
     fn = generator_named("terrain", name)
     check = GENERATOR_CHECKS.get(name)
     if check is not None:
-        check(dict(options))
+        if params is not None and _arity(check) >= 2:
+            check(dict(options), params)
+        else:
+            check(dict(options))
         return
     try:
         takes = list(inspect.signature(fn).parameters.values())
@@ -104,6 +115,15 @@ def check_generator_options(name: str, options: Mapping[str, Any]) -> None:
             )
 
 
+def _arity(fn: Callable[..., Any]) -> int:
+    """How many positional arguments ``fn`` takes (0 when it cannot be told)."""
+    try:
+        taken = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):
+        return 0
+    return sum(p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in taken)
+
+
 def terrain_label(name: str, options: Iterable[tuple[str, Any]] = ()) -> str:
     """The ``terrain`` column of episode rows: a whole-terrain generator's name, followed by
     its options when it has some (``lunar(rock_abundance=0.05)``), so that rows of one
@@ -113,7 +133,73 @@ def terrain_label(name: str, options: Iterable[tuple[str, Any]] = ()) -> str:
     given = sorted(options)
     if not given:
         return name
-    return f"{name}({', '.join(f'{key}={value!r}' for key, value in given)})"
+    return f"{name}({', '.join(f'{key}={_plain(value)!r}' for key, value in given)})"
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with its tuples as lists, as a TOML or JSON list reads back."""
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+#: One terrain of a study's list: a whole-terrain generator's name and its options.
+TerrainChoice = tuple[str, dict[str, Any]]
+
+
+def terrain_choices(
+    terrain: str | Iterable[str | tuple[str, Mapping[str, Any]]] | None = None,
+    terrain_params: Mapping[str, Any] | None = None,
+    dem: str | os.PathLike[str] | None = None,
+    params: Params | None = None,
+) -> list[TerrainChoice]:
+    """The terrains a comparison runs on, checked (one line each) before anything is drawn.
+
+    ``terrain`` is a generator name (``smooth``, ``lunar``, ``dem``, one of yours) or a list
+    of names and (name, options) pairs, ``None`` meaning ``smooth`` unless ``dem`` is given;
+    ``terrain_params`` are the options of the one
+    generator that is not ``smooth``; ``dem`` adds the ``dem`` site of that file
+    (:mod:`touchdown.dem.site`; its other options in ``terrain_params``). With ``params`` a
+    generator's check also sees the grid (a site checks that it fits the DEM).
+    """
+    if terrain is None:
+        items: list[Any] = [] if dem is not None else ["smooth"]
+    else:
+        items = [terrain] if isinstance(terrain, str) else list(terrain)
+    choices: list[TerrainChoice] = []
+    for item in items:
+        name, options = (item, {}) if isinstance(item, str) else (item[0], dict(item[1]))
+        choices.append((str(name).strip(), options))
+    if dem is not None:
+        if any(name == "dem" for name, _ in choices):
+            raise TouchdownError("give the DEM once: --dem FILE, or terrain 'dem' with a path")
+        choices.append(("dem", {"path": str(dem)}))
+    if terrain_params:
+        others = [n for n, (name, _) in enumerate(choices) if name != "smooth"]
+        if len(others) != 1:
+            raise TouchdownError(
+                "terrain parameters are for one generator besides smooth; "
+                f"{'none is' if not others else 'several are'} given "
+                f"({', '.join(name for name, _ in choices)})"
+            )
+        name, options = choices[others[0]]
+        choices[others[0]] = (name, {**options, **dict(terrain_params)})
+    if not choices:
+        raise TouchdownError("no terrain given")
+    seen: set[str] = set()
+    for name, options in choices:
+        if not name:
+            raise TouchdownError("an empty terrain name in the list (a stray comma?)")
+        generator_named("terrain", name)
+        if name == "smooth" and options:
+            raise TouchdownError(f"terrain 'smooth' takes no options, got {sorted(options)[0]!r}")
+        if name != "smooth":
+            check_generator_options(name, options, params)
+        label = terrain_label(name, options.items())
+        if label in seen:
+            raise TouchdownError(f"terrain {label!r} is listed twice")
+        seen.add(label)
+    return choices
 
 
 def parse_terrain_label(label: str) -> tuple[str, dict[str, Any]]:
@@ -152,7 +238,8 @@ def generator_named(kind: str, name: str) -> Callable[..., Any]:
 def register_generator(
     name: str,
     reads: tuple[str, ...] | None = None,
-    check: Callable[[dict[str, Any]], object] | None = None,
+    check: Callable[..., object] | None = None,
+    indexed: bool = False,
 ) -> Callable[[TerrainGenerator], TerrainGenerator]:
     """Register a whole-terrain generator ``fn(rng, params, **options) -> Terrain`` (decorator).
 
@@ -161,7 +248,8 @@ def register_generator(
     of once per regime. Leave it out when unsure: the terrain is then drawn every time.
     ``check(options)`` refuses bad options in one line before anything is drawn
     (:func:`check_generator_options`); without it the options are checked against ``fn``'s
-    signature.
+    signature. With ``indexed`` the generator is also given the grid number, as
+    ``fn(rng, params, grid=g, **options)``.
     """
     if reads is not None:
         unknown = sorted(set(reads) - {f.name for f in dataclasses.fields(Params)})
@@ -178,6 +266,10 @@ def register_generator(
             GENERATOR_CHECKS.pop(name, None)
         else:
             GENERATOR_CHECKS[name] = check
+        if indexed:
+            INDEXED_GENERATORS.add(name)
+        else:
+            INDEXED_GENERATORS.discard(name)
         return fn
 
     return decorate
@@ -216,6 +308,8 @@ class Terrain:
     (metres), ``[rows, cols]`` with NaN where the pad held no-data pixels, the DEM itself
     (``dem``, metres, ``[pixel rows, pixel cols]``, NaN = no data) with its pixel size
     ``dem_pixel_m`` when it is small enough, and the name of the ``generator`` that made it.
+    A window of a larger DEM (:mod:`touchdown.dem.site`) says where it lies: ``window`` is the
+    (row, column) of its first cell in the DEM's grid of cells.
     """
 
     prior: Array
@@ -229,6 +323,7 @@ class Terrain:
     dem: NDArray[np.floating] | None = None
     dem_pixel_m: float | None = None
     generator: str | None = None
+    window: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         prior = _as_map(self.prior, "prior")
@@ -261,6 +356,14 @@ class Terrain:
             if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
                 raise TouchdownError(f"{name} must be a non-negative integer, got {value!r}")
             object.__setattr__(self, name, int(value))
+        if self.window is not None:
+            window = tuple(self.window)
+            if len(window) != 2 or not all(
+                isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= 0
+                for v in window
+            ):
+                raise TouchdownError(f"window must be two integers >= 0, got {self.window!r}")
+            object.__setattr__(self, "window", (int(window[0]), int(window[1])))
         object.__setattr__(self, "_noise", {})
         self._check_dem_layers(prior.shape)
 
@@ -327,6 +430,8 @@ class Terrain:
                 parts.append(f"{name}={value}")
         if self.generator is not None:
             parts.append(f"generator={self.generator!r}")
+        if self.window is not None:
+            parts.append(f"window={self.window}")
         return f"Terrain({', '.join(parts)})"
 
     @cached_property
@@ -402,7 +507,10 @@ def make_terrain(
     if generator is not None:
         whole = generator_named("terrain", generator)
         check_generator_options(generator, options)
-        drawn = whole(grid_rng(seed, grid), params, **options)
+        if generator in INDEXED_GENERATORS:
+            drawn = whole(grid_rng(seed, grid), params, grid=grid, **options)
+        else:
+            drawn = whole(grid_rng(seed, grid), params, **options)
         return dataclasses.replace(drawn, seed=seed, grid=grid)
     if options:
         raise TouchdownError(f"terrain option {sorted(options)[0]!r} needs a generator")
@@ -438,6 +546,8 @@ def save_terrain(terrain: Terrain, path: str | os.PathLike[str]) -> None:
         arrays["dem_pixel_m"] = np.array(terrain.dem_pixel_m, dtype=np.float64)
     if terrain.generator is not None:
         arrays["generator"] = np.array(terrain.generator)
+    if terrain.window is not None:
+        arrays["window"] = np.array(terrain.window, dtype=np.int64)
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as handle:
@@ -495,6 +605,11 @@ def load_terrain(path: str | os.PathLike[str]) -> Terrain:
         if raw.shape != () or raw.dtype.kind != "U":
             raise TouchdownError(f"terrain file {path}: 'generator' must be one string")
         extra["generator"] = str(raw)
+    if "window" in contents:
+        raw = np.asarray(contents["window"])
+        if raw.shape != (2,) or not np.issubdtype(raw.dtype, np.integer):
+            raise TouchdownError(f"terrain file {path}: 'window' must be two integers")
+        extra["window"] = (int(raw[0]), int(raw[1]))
     try:
         return Terrain(
             prior=contents["prior"],

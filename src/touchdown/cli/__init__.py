@@ -1,32 +1,20 @@
-"""The ``touchdown`` command (model §9). Commands live in the modules imported below."""
+"""The ``touchdown`` command (model §9): :func:`main`, the entry point.
+
+The group is :data:`touchdown.cli.group.cli`; the commands live in the modules imported
+below, and each imports the group from :mod:`touchdown.cli.group`, never from this package,
+so that every import points one way.
+"""
 
 from __future__ import annotations
 
+import os
 import shlex
 import sys
 
 import click
 
+from touchdown.cli.group import cli
 from touchdown.errors import TouchdownError
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="touchdown")
-@click.option(
-    "--import",
-    "imports",
-    multiple=True,
-    metavar="MODULE",
-    help="Import this module first: your own registered scores, policies or terrain "
-    "generators (repeatable; looked up from the current folder too).",
-)
-def cli(imports: tuple[str, ...]) -> None:
-    """Risk-averse landing-site selection under altitude-limited information."""
-    if imports:
-        from touchdown.plugins import load_plugins
-
-        load_plugins(imports)
-
 
 #: click ≥ 8.2 raises this for a bare group command (older click prints the help itself).
 _NO_ARGS: tuple[type[click.UsageError], ...] = tuple(
@@ -60,13 +48,25 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except (click.Abort, KeyboardInterrupt):
         click.echo(f"touchdown: interrupted{_resume_hint(argv)}", err=True)
-        return 130
+        return _interrupted_exit(argv)
     except SystemError as exc:
         if not _interrupted(exc):
             raise
         click.echo(f"touchdown: interrupted{_resume_hint(argv)}", err=True)
-        return 130
+        return _interrupted_exit(argv)
     return 0
+
+
+def _interrupted_exit(argv: list[str] | None) -> int:
+    """Exit status 130 of a Ctrl-C. The console command (``argv`` not given) leaves at once:
+    by then every finished shard is renamed and the workers are stopped, and tearing down an
+    interpreter that ran compiled kernels takes over a second, which a Ctrl-C should not.
+    """
+    if argv is None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    return 130
 
 
 def _interrupted(exc: BaseException) -> bool:
@@ -98,5 +98,9 @@ def _resume_hint(argv: list[str] | None) -> str:
 
 
 from touchdown.cli import experiments as _experiments  # noqa: E402,F401  (run/report/reproduce)
+from touchdown.cli import learn as _learn  # noqa: E402,F401  (train/tune)
 from touchdown.cli import run as _run  # noqa: E402,F401  (terrain/episode/compare)
 from touchdown.cli import show as _show  # noqa: E402,F401  (registers show)
+from touchdown.cli import view as _view  # noqa: E402,F401  (registers view)
+
+__all__ = ["cli", "main"]

@@ -20,7 +20,17 @@ from touchdown.params import Params
 from touchdown.terrain import Terrain, save_terrain
 
 F = TypeVar("F", bound=Callable[..., Any])
-_KEYS = ("dem", "generator", "cell_size", "orbital_gsd", "pixel_size", "save_dem", "png")
+_KEYS = (
+    "dem",
+    "generator",
+    "cell_size",
+    "orbital_gsd",
+    "pixel_size",
+    "save_dem",
+    "png",
+    "band",
+    "z_scale",
+)
 
 
 @dataclass(frozen=True)
@@ -34,6 +44,9 @@ class DemArgs:
     pixel_size: float | None = None
     save_dem: str | None = None
     png: str | None = None
+    band: int | None = None
+    z_scale: float | None = None
+    allow_degenerate: bool = False
 
     @property
     def active(self) -> bool:
@@ -86,15 +99,61 @@ def dem_options(fn: F) -> F:
             default=None,
             help="Also write a preview: DEM, slope, roughness, prior and truth.",
         ),
+        *dem_input_options(),
     ]
     for option in reversed(options):
         fn = option(fn)
     return fn
 
 
+def dem_input_options() -> list[Callable[[F], F]]:
+    """``--band --z-scale --allow-degenerate``: how a DEM file is read, and the override of
+    the refusal of a terrain with no decision in it (every command that reads ``--dem``).
+    """
+    return [
+        click.option(
+            "--band",
+            type=click.IntRange(min=1),
+            default=None,
+            help="Band of the DEM file that holds the heights (needed when it has several).",
+        ),
+        click.option(
+            "--z-scale",
+            type=click.FloatRange(min=0, min_open=True),
+            default=None,
+            help="Metres per stored height unit (needed for integer heights without "
+            "scale/offset tags; e.g. 0.01 for centimetres).",
+        ),
+        click.option(
+            "--allow-degenerate",
+            is_flag=True,
+            default=False,
+            help="Keep a DEM terrain whose every cell is hazardous or whose sigma_noise is 0 "
+            "(refused otherwise: usually heights in the wrong units).",
+        ),
+    ]
+
+
 def pop_dem(kwargs: dict[str, Any]) -> DemArgs:
     """Take the DEM options out of a command's keyword arguments."""
-    return DemArgs(**{key: kwargs.pop(key) for key in _KEYS})
+    return DemArgs(
+        **{key: kwargs.pop(key) for key in _KEYS},
+        allow_degenerate=bool(kwargs.pop("allow_degenerate", False)),
+    )
+
+
+def check_degenerate(terrain: Terrain, sigma: float, source: str, allow: bool) -> None:
+    """Refuse a DEM terrain with no decision in it (:func:`touchdown.dem.build.degenerate`)
+    unless ``allow`` (``--allow-degenerate``).
+    """
+    from touchdown.dem.build import degenerate
+
+    reason = degenerate(terrain, sigma)
+    if reason is not None and not allow:
+        raise TouchdownError(
+            f"the terrain from {source} is refused: {reason}; give --allow-degenerate to "
+            "keep it anyway"
+        )
 
 
 def dem_command(
@@ -108,10 +167,7 @@ def dem_command(
     """Build the terrain the DEM options ask for and write it (and the extras); nothing is
     written unless every input is good.
     """
-    from touchdown.dem.build import HazardSettings, terrain_from_dem
-    from touchdown.dem.geotiff import read_dem, write_dem
-    from touchdown.dem.lunar import LunarParams, lunar_dem
-    from touchdown.terrain import generator_named, grid_rng, make_terrain
+    from touchdown.dem.geotiff import write_dem
 
     if args.dem is not None and args.generator is not None:
         raise TouchdownError("give either --dem or --generator, not both")
@@ -120,6 +176,43 @@ def dem_command(
             check_writable(path)
     if args.png is not None and Path(args.png).suffix.lower() != ".png":
         raise TouchdownError(f"--png {args.png}: the preview is a .png file")
+    terrain, source, nodata_cells, dem, pixel = dem_terrain(args, seed, grid, changes, explicit)
+    if args.png is not None:
+        from touchdown.dem.pictures import save_preview
+
+        save_preview(terrain, args.png, title=f"{source}: ")
+    if args.save_dem is not None and dem is not None and pixel is not None:
+        write_dem(args.save_dem, dem, pixel)
+    save_terrain(terrain, out)
+    rows, cols = terrain.shape
+    click.echo(
+        f"wrote {out} ({rows}x{cols} cells from {source}; sigma_noise {terrain.sigma_noise:.3f})"
+    )
+    if args.dem is not None:
+        click.echo(
+            f"{nodata_cells} of {rows * cols} cells have no-data pixels under the pad (Y = -10)"
+        )
+    if args.png is not None:
+        click.echo(f"wrote {args.png}")
+    if args.save_dem is not None:
+        click.echo(f"wrote {args.save_dem}")
+
+
+def dem_terrain(
+    args: DemArgs,
+    seed: int | None,
+    grid: int,
+    changes: dict[str, Any],
+    explicit: frozenset[str],
+) -> tuple[Terrain, str, int, Any, float | None]:
+    """The terrain the DEM options ask for (a GeoTIFF DEM, or a whole-terrain generator's
+    draw): ``(terrain, source words, no-data cells, the DEM array or None, its pixel size)``.
+    """
+    from touchdown.dem.build import HazardSettings, terrain_from_dem
+    from touchdown.dem.geotiff import read_dem
+    from touchdown.dem.lunar import LunarParams, lunar_dem
+    from touchdown.terrain import generator_named, grid_rng, make_terrain
+
     params = Params(**changes)
     nodata_cells = 0
     dem = None
@@ -132,7 +225,7 @@ def dem_command(
         for name in ("rows", "cols"):
             if name in explicit:
                 raise TouchdownError(f"--{name} comes from the DEM with --dem; drop it")
-        dem, pixel = read_dem(args.dem, args.pixel_size)
+        dem, pixel = read_dem(args.dem, args.pixel_size, band=args.band, z_scale=args.z_scale)
         settings = HazardSettings(
             cell_m=args.cell_size if args.cell_size is not None else HazardSettings.cell_m,
             orbital_gsd_m=(
@@ -143,6 +236,9 @@ def dem_command(
         nodata_cells = int(hazard.nodata.sum())
         source = f"DEM {args.dem} ({dem.shape[0]}x{dem.shape[1]} px of {pixel:g} m)"
     else:
+        for flag, given in (("--band", args.band), ("--z-scale", args.z_scale)):
+            if given is not None:
+                raise TouchdownError(f"{flag} is for a DEM file (--dem)")
         generator = args.generator or "smooth"
         if seed is None:
             raise TouchdownError(f"--seed is required with --generator {generator}")
@@ -174,6 +270,8 @@ def dem_command(
     sigma = params.sigma_noise if "sigma_noise" in explicit else built.sigma_noise
     if sigma is None:
         sigma = params.sigma_noise
+    if dem is not None:
+        check_degenerate(built, sigma, source, args.allow_degenerate)
     start = params.start if "start" in explicit else None
     if start is not None and not (
         0 <= start[0] < built.shape[0] and 0 <= start[1] < built.shape[1]
@@ -192,20 +290,4 @@ def dem_command(
         seed=built.seed,
         grid=built.grid,
     )
-    if args.png is not None:
-        from touchdown.dem.pictures import save_preview
-
-        save_preview(terrain, args.png, title=f"{source}: ")
-    if args.save_dem is not None and dem is not None and pixel is not None:
-        write_dem(args.save_dem, dem, pixel)
-    save_terrain(terrain, out)
-    rows, cols = terrain.shape
-    click.echo(f"wrote {out} ({rows}x{cols} cells from {source}; sigma_noise {sigma:.3f})")
-    if args.dem is not None:
-        click.echo(
-            f"{nodata_cells} of {rows * cols} cells have no-data pixels under the pad (Y = -10)"
-        )
-    if args.png is not None:
-        click.echo(f"wrote {args.png}")
-    if args.save_dem is not None:
-        click.echo(f"wrote {args.save_dem}")
+    return terrain, source, nodata_cells, dem, pixel

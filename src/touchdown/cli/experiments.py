@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import os
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
 import click
 
-from touchdown.cli import cli
+from touchdown.cli.group import cli
 from touchdown.cli.options import pop_problem, problem_options
 from touchdown.errors import TouchdownError
 from touchdown.experiments.config import PRESETS, load_experiment
@@ -21,8 +20,10 @@ from touchdown.experiments.runner import (
     check_out,
     estimate_seconds,
     pending_tasks,
+    pilot_grid_runs,
     plan_tasks,
     run_experiment,
+    worth_a_pilot,
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -115,11 +116,21 @@ def _run(
     )
 
     def estimate(tasks: list[Task]) -> None:
-        t0 = time.perf_counter()
-        seconds = estimate_seconds(tasks, n_workers)
+        if not worth_a_pilot(tasks, n_workers):
+            pilot, run = pilot_grid_runs(tasks)
+            click.echo(
+                f"estimated time: not estimated: the run ({_count(run, 'grid')} of its policy "
+                f"sets) is shorter than its timed pilot would be ({pilot})",
+                err=True,
+            )
+            return
+        timings: dict[str, float] = {}
+        seconds = estimate_seconds(tasks, n_workers, timings=timings)
+        warm = timings.get("warmup", 0.0)
+        loading = f", after a {warm:.1f} s warm-up loading compiled code" if warm >= 1 else ""
         click.echo(
             f"estimated time: {format_duration(seconds)} (timed pilot on 1 and {PILOT_GRIDS} "
-            f"grids per policy set and regime, {time.perf_counter() - t0:.1f} s)",
+            f"grids per policy set and regime, {timings.get('pilot', 0.0):.1f} s{loading})",
             err=True,
         )
 
@@ -149,7 +160,8 @@ _no_studies_option = click.option(
 @click.argument("out", type=click.Path(file_okay=False))
 @click.option(
     "--baseline",
-    help="Compare every policy with this one on the same grids (paired), per study and regime.",
+    help="Compare every policy with this one on the same grids (paired), per study and regime "
+    "[each study's baseline, else mean, else its first policy].",
 )
 @click.option(
     "--readme",

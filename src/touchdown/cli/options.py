@@ -199,3 +199,99 @@ def load_problem(terrain_file: str, kwargs: dict[str, Any]) -> tuple[Terrain, Pa
             )
     fitted = {**changes, "rows": land.shape[0], "cols": land.shape[1]}
     return land, land.params_for(Params(**fitted), explicit)
+
+
+def terrain_choice_options(fn: F) -> F:
+    """Add the terrain options of a command that runs many grids (``compare``):
+    ``--generator NAME[,NAME…] --terrain-params K=V[,K=V…] --dem FILE --band --z-scale
+    --allow-degenerate``.
+    """
+    from touchdown.cli.dem import dem_input_options
+
+    opts = [
+        click.option(
+            "--generator",
+            "generators",
+            default=None,
+            metavar="NAME[,NAME...]",
+            help="Whole-terrain generator(s) of the grids: smooth (model §2), lunar, dem, or "
+            "yours (--import); several, comma-separated, run on the same grid numbers "
+            "[smooth].",
+        ),
+        click.option(
+            "--terrain-params",
+            default=None,
+            metavar="KEY=VALUE[,...]",
+            help="Options of the generator besides smooth, values as in TOML, e.g. "
+            "'rock_abundance=0.05' or 'starts=[[2,2],[5,5]],stride=4' (docs/terrain.md).",
+        ),
+        click.option(
+            "--dem",
+            "dem_file",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="A GeoTIFF DEM as the site of every grid: grid g is one window of "
+            "rows x cols cells of it (tiled), from one start cell, under its own "
+            "observation noise (docs/terrain.md).",
+        ),
+        *dem_input_options(),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def parse_terrain_params(text: str | None) -> dict[str, Any]:
+    """``KEY=VALUE[,KEY=VALUE…]``: each value read as a TOML value (numbers, true/false,
+    lists, quoted strings), else as plain text; commas inside brackets stay in the value.
+    """
+    import tomllib
+
+    if text is None:
+        return {}
+    items: list[str] = []
+    depth, start = 0, 0
+    for n, char in enumerate(text):
+        depth += {"[": 1, "]": -1}.get(char, 0)
+        if char == "," and depth == 0:
+            items.append(text[start:n])
+            start = n + 1
+    items.append(text[start:])
+    options: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.strip().partition("=")
+        key = key.strip()
+        if not sep or not key or not value.strip():
+            raise TouchdownError(
+                f"--terrain-params: {item.strip()!r} is not KEY=VALUE (e.g. rock_abundance=0.05)"
+            )
+        if key in options:
+            raise TouchdownError(f"--terrain-params: {key!r} is given twice")
+        try:
+            options[key] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            options[key] = value.strip()
+    return options
+
+
+def pop_terrains(kwargs: dict[str, Any], params: Params) -> list[tuple[str, dict[str, Any]]]:
+    """Take the terrain options out of ``kwargs``: the checked terrain list
+    (:func:`touchdown.terrain.terrain_choices`).
+    """
+    from touchdown.terrain import terrain_choices
+
+    generators = kwargs.pop("generators", None)
+    options = parse_terrain_params(kwargs.pop("terrain_params", None))
+    dem = kwargs.pop("dem_file", None)
+    for flag, key in (("band", "band"), ("z_scale", "z_scale")):
+        value = kwargs.pop(flag, None)
+        if value is not None:
+            if dem is None:
+                raise TouchdownError(f"--{flag.replace('_', '-')} is for a DEM file (--dem)")
+            options[key] = value
+    if kwargs.pop("allow_degenerate", False):
+        if dem is None:
+            raise TouchdownError("--allow-degenerate is for a DEM file (--dem)")
+        options["allow_degenerate"] = True
+    names = None if generators is None else [n.strip() for n in generators.split(",")]
+    return terrain_choices(names, options, dem, params)

@@ -3,20 +3,23 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
 import click
 import pandas as pd
 
-from touchdown.cli import cli
 from touchdown.cli.dem import dem_command, dem_options, pop_dem
+from touchdown.cli.group import cli
 from touchdown.cli.options import (
     load_problem,
     policy_options,
     pop_policy,
     pop_problem,
+    pop_terrains,
     problem_options,
+    terrain_choice_options,
     terrain_option,
 )
 from touchdown.errors import TouchdownError
@@ -26,18 +29,21 @@ from touchdown.policies import (
     LABELS,
     POLICY_ALIASES,
     PolicySpec,
+    build_policy,
     distinct_policies,
     expand_policies,
     policy_names,
 )
+from touchdown.sensing import Belief, sense
 from touchdown.simulate import run_episode
-from touchdown.sweep import episode_rows, summary_table
+from touchdown.sweep import summary_table, terrain_rows
 from touchdown.terrain import (
     PRIOR_GENERATORS,
     REFINEMENT_GENERATORS,
     Terrain,
     make_terrain,
     save_terrain,
+    terrain_label,
 )
 
 #: Figure formats ``compare --figure`` writes.
@@ -77,6 +83,11 @@ def terrain(
     seed: int | None, grid: int, out: str, prior: str, refinement: str, **kwargs: Any
 ) -> None:
     """Draw one terrain (model §2), or build one from a DEM, and write it as a terrain file."""
+    if Path(out).suffix.lower() != ".npz":
+        raise TouchdownError(
+            f"--out {out}: a terrain file is an .npz archive (model §2); name it "
+            f"{Path(out).with_suffix('.npz').name}"
+        )
     dem_args = pop_dem(kwargs)
     changes, explicit = pop_problem(kwargs)
     if dem_args.active:
@@ -109,9 +120,10 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     """Run one episode of one policy on a terrain file."""
     spec = pop_policy(kwargs)
     land, params = load_problem(terrain_file, kwargs)
+    warm = warm_up(spec, land, params)
     record = run_episode(spec, land, params)
     if as_json:
-        click.echo(json.dumps(record.to_json()))
+        click.echo(json.dumps({**record.to_json(), "warmup_seconds": warm}))
         return
     click.echo(f"policy        {spec.label} ({spec.key})")
     click.echo(f"sensor        {record.sensor} (noise seed {list(record.noise_seed)})")
@@ -119,6 +131,23 @@ def episode(terrain_file: str, as_json: bool, **kwargs: Any) -> None:
     click.echo(f"landing value {record.landing_value:.4f}")
     click.echo(f"lateral moves {record.lateral_moves}")
     click.echo(f"actions       {' '.join(record.action_names)}")
+
+
+def warm_up(spec: PolicySpec, land: Terrain, params: Params) -> float:
+    """Seconds to build a throwaway copy of the policy and take its first decision: lazy
+    imports and compiled kernels load here, so the episode's ``step_seconds`` time decisions
+    alone (the first one included). The episode itself builds its own policy afresh, so its
+    result is the same with or without this.
+    """
+    t0 = time.perf_counter()
+    agent = build_policy(spec, params, land)
+    belief = Belief.initial(land, params)
+    cell = params.start_cell
+    for z in sorted({params.z0, min(params.z0, params.z_upd)}, reverse=True):
+        look = belief.copy()
+        sense(look, land, cell, z, params)
+        agent.act(look, cell, z)
+    return time.perf_counter() - t0
 
 
 def parse_policies(text: str, params: Params) -> list[PolicySpec]:
@@ -159,6 +188,13 @@ def parse_policies(text: str, params: Params) -> list[PolicySpec]:
     "--baseline",
     help="Also compare every policy with this one on the same grids (paired differences).",
 )
+@click.option(
+    "--paired-csv",
+    "paired_csv",
+    type=click.Path(dir_okay=False),
+    help="Write the paired table against --baseline (CSV) here.",
+)
+@terrain_choice_options
 @problem_options
 def compare(
     policies: str,
@@ -167,6 +203,7 @@ def compare(
     figure: str | None,
     csv_path: str | None,
     baseline: str | None,
+    paired_csv: str | None,
     **kwargs: Any,
 ) -> None:
     """Run N grids of one regime for several policies; print mean, P1, CE per policy."""
@@ -177,23 +214,45 @@ def compare(
         key = PolicySpec.parse(baseline).key
         if key not in {s.key for s in specs}:
             raise TouchdownError(f"--baseline {baseline!r} is not among --policies")
-    if csv_path:
-        check_writable(csv_path)
+    if paired_csv and baseline is None:
+        raise TouchdownError("--paired-csv needs --baseline (the policy to pair against)")
+    for path in (csv_path, paired_csv):
+        if path:
+            check_writable(path)
     if figure:
         check_figure_path(figure)
-    rows = episode_rows(params, specs, seed, range(grids))
-    table = summary_table(pd.DataFrame(rows), params.beta)
-    click.echo(
-        f"k = {params.k:g}, sigma_noise = {params.sigma_noise:g}, sensor {params.sensor}, "
-        f"{grids} grids, seed {seed}"
+    terrains = pop_terrains(kwargs, params)
+    rows = terrain_rows(params, specs, seed, range(grids), terrains)
+    several = len(terrains) > 1  # one table per terrain, on the same grid numbers
+    by = ("terrain", "policy") if several else ("policy",)
+    table = summary_table(pd.DataFrame(rows), params.beta, by=by)
+    own_sigma = all(name != "smooth" for name, _ in terrains)  # each terrain sets its own
+    sigma = "each terrain's own" if own_sigma else f"{params.sigma_noise:g}"
+    where = (
+        ""
+        if terrains == [("smooth", {})]
+        else ", terrain "
+        + ", ".join(terrain_label(name, options.items()) for name, options in terrains)
     )
-    click.echo(format_summary(table))
+    click.echo(
+        f"k = {params.k:g}, sigma_noise = {sigma}, sensor {params.sensor}, "
+        f"{grids} grids, seed {seed}{where}"
+    )
+    if several:
+        for label, part in table.groupby("terrain", sort=False):
+            click.echo(f"\nterrain {label}:")
+            click.echo(format_summary(part))
+    else:
+        click.echo(format_summary(table))
     if baseline is not None:
         from touchdown.results import format_paired, paired_table
 
         frame = pd.DataFrame(rows).assign(seed=seed)
         click.echo(f"\npaired against {PolicySpec.parse(baseline).label} (policy − baseline):")
-        click.echo(format_paired(paired_table(frame, baseline, params.beta)))
+        versus = paired_table(frame, baseline, params.beta)
+        click.echo(format_paired(versus))
+        if paired_csv:
+            atomic_write(paired_csv, lambda tmp: versus.to_csv(tmp, index=False))
     if csv_path:
         atomic_write(csv_path, lambda tmp: table.to_csv(tmp, index=False))
     if figure:
@@ -222,19 +281,24 @@ def check_figure_path(path: str) -> None:
 
 
 def format_summary(table: pd.DataFrame) -> str:
-    """A plain-text table: mean, P1, CE with 95 % intervals, and decision time."""
-    head = (
-        f"{'policy':<22} {'mean [95% CI]':>22} {'P1 [95% CI]':>24} {'CE [95% CI]':>24}"
-        f" {'ms/step':>8}"
-    )
+    """A plain-text table: every metric the table holds (mean, P1, CE, hazard rate, and any
+    registered one) with its 95 % interval, and decision time.
+    """
+    from touchdown.metrics import METRICS
+
+    shown = [m for m in METRICS.values() if f"{m.column}_lo" in table]
+    head = f"{'policy':<22} " + " ".join(f"{m.label + ' [95% CI]':>24}" for m in shown)
+    head += f" {'ms/step':>8}"
     lines = [head, "-" * len(head)]
-    for row in table.itertuples():
+    for row in table.to_dict("records"):
+        cells = [
+            f"{row[m.column]:8.3f} [{row[m.column + '_lo']:6.2f},{row[m.column + '_hi']:6.2f}]"
+            for m in shown
+        ]
         lines.append(
-            f"{row.label:<22} "
-            f"{row.mean:7.3f} [{row.mean_lo:6.2f},{row.mean_hi:6.2f}] "
-            f"{row.p1:8.3f} [{row.p1_lo:6.2f},{row.p1_hi:6.2f}] "
-            f"{row.ce:8.3f} [{row.ce_lo:6.2f},{row.ce_hi:6.2f}] "
-            f"{row.step_ms_mean:8.3f}"
+            f"{row['label']:<22} "
+            + " ".join(f"{c:>24}" for c in cells)
+            + f" {row['step_ms_mean']:8.3f}"
         )
     return "\n".join(lines)
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import click
 
-from touchdown.cli import cli
+from touchdown.cli.group import cli
 from touchdown.cli.options import (
     load_problem,
     policy_options,

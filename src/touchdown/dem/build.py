@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.dem.hazard import Hazard, assess
-from touchdown.dem.value import landing_value
+from touchdown.dem.value import HAZARDOUS, landing_value
 from touchdown.errors import TouchdownError
 from touchdown.terrain import Terrain
 
@@ -164,3 +164,22 @@ def terrain_from_dem(
         generator=generator,
     )
     return terrain, hazard
+
+
+def degenerate(terrain: Terrain, sigma_noise: float) -> str | None:
+    """Why a terrain built from a DEM gives no decision to make, or ``None``: every cell at
+    the hazardous value (a DEM in the wrong units, an image read as heights), or σ_noise = 0
+    (the prior is already the truth). The words complete "the terrain is refused: …".
+    """
+    truth = terrain.truth
+    if np.all(truth <= HAZARDOUS):
+        return (
+            f"every one of its {truth.size} cells is hazardous (Y = {HAZARDOUS:g}): no site to "
+            "choose (are the heights in metres? see --z-scale)"
+        )
+    if sigma_noise == 0:
+        return (
+            "its sigma_noise is 0: the orbital prior already equals the truth, so there is "
+            "nothing to learn on the descent (are the heights in metres? see --z-scale)"
+        )
+    return None

@@ -1,6 +1,8 @@
 """GeoTIFF DEMs in and out (rasterio): heights in metres, pixel size from the geotransform.
 
-A DEM file is read as band 1; pixels equal to the band's no-data value, or NaN, are
+A DEM file is one band of heights (a file of several bands needs the band named); its values
+times the band's scale tag plus its offset tag are metres, and integer heights without those
+tags need an explicit vertical scale. Pixels equal to the band's no-data value, or NaN, are
 no-data (NaN in the array). The pixel size is the geotransform's, in metres (a file in a
 geographic CRS, degrees per pixel, is refused); a file without one (rasterio reports the
 identity transform) needs ``pixel_size`` from the caller. Pixels must be square and the
@@ -22,26 +24,73 @@ from touchdown.files import atomic_write
 Array = NDArray[np.float64]
 
 
-def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> tuple[Array, float]:
-    """The DEM of ``path`` (metres, NaN = no data) and its pixel size (metres)."""
+def read_dem(
+    path: str | os.PathLike[str],
+    pixel_size: float | None = None,
+    band: int | None = None,
+    z_scale: float | None = None,
+) -> tuple[Array, float]:
+    """The DEM of ``path`` (metres, NaN = no data) and its pixel size (metres).
+
+    A file of more than one band needs ``band`` (1-based): band 1 of an RGB image is not a
+    height map. Heights are the band's values times its scale tag plus its offset tag
+    (GDAL's convention), times ``z_scale`` if given; integer heights (a DEM in centimetres,
+    an image) need one of the two, since an integer raster with neither is most likely not
+    in metres.
+    """
     import rasterio
     from rasterio.errors import NotGeoreferencedWarning, RasterioIOError
 
     path = Path(path)
     if not path.is_file():
         raise TouchdownError(f"DEM file {path} does not exist")
+    if z_scale is not None and not (np.isfinite(z_scale) and z_scale > 0):
+        raise TouchdownError(f"--z-scale must be > 0 (metres per stored unit), got {z_scale:g}")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NotGeoreferencedWarning)
             with rasterio.open(path) as src:
+                count = src.count
+                if count > 1 and band is None:
+                    raise TouchdownError(
+                        f"DEM file {path} has {count} bands ({', '.join(src.dtypes)}); a DEM is "
+                        f"one band of heights: give --band N (1 … {count}) for the one that "
+                        "holds them"
+                    )
+                index = 1 if band is None else int(band)
+                if not 1 <= index <= count:
+                    raise TouchdownError(
+                        f"--band {index}: DEM file {path} has {count} band"
+                        f"{'s' if count > 1 else ''} (1 … {count})"
+                    )
+                dtype = np.dtype(src.dtypes[index - 1])
+                scale = float(src.scales[index - 1]) if src.scales else 1.0
+                offset = float(src.offsets[index - 1]) if src.offsets else 0.0
                 transform = src.transform
-                nodata = src.nodata
+                nodata = src.nodatavals[index - 1] if src.nodatavals else src.nodata
                 geographic = src.crs is not None and src.crs.is_geographic
                 units = _linear_units(src.crs)
                 georeferenced = not transform.is_identity
-                band = src.read(1, masked=False).astype(np.float64)
+                raw = src.read(index, masked=False)
     except RasterioIOError:
         raise TouchdownError(f"DEM file {path} is not a raster rasterio can read") from None
+    tagged = (scale, offset) != (1.0, 0.0)
+    if not (np.isfinite(scale) and np.isfinite(offset)) or scale == 0:
+        raise TouchdownError(f"DEM file {path} has a bad scale/offset tag ({scale:g}, {offset:g})")
+    if dtype.kind in "iub" and not tagged and z_scale is None:
+        raise TouchdownError(
+            f"DEM file {path} holds integer heights ({dtype.name}) with no scale/offset tags: "
+            "give --z-scale M, the metres per stored unit (e.g. 0.01 for centimetres), or "
+            "convert it to float metres"
+        )
+    values = raw.astype(np.float64)
+    missing = ~np.isfinite(values)
+    if nodata is not None and not np.isnan(nodata):
+        missing |= raw == nodata
+    band_m = values * scale + offset
+    if z_scale is not None:
+        band_m = band_m * float(z_scale)
+    band_m[missing] = np.nan
     if georeferenced and geographic:
         raise TouchdownError(
             f"DEM file {path} is in geographic coordinates (degrees per pixel); reproject it "
@@ -74,12 +123,10 @@ def read_dem(path: str | os.PathLike[str], pixel_size: float | None = None) -> t
         pixel = float(pixel_size)
     if not np.isfinite(pixel) or pixel <= 0:
         raise TouchdownError(f"DEM file {path}: pixel size must be > 0, got {pixel:g}")
-    if nodata is not None and not np.isnan(nodata):
-        band[band == nodata] = np.nan
-    band[~np.isfinite(band)] = np.nan
-    if np.all(np.isnan(band)):
+    band_m[~np.isfinite(band_m)] = np.nan
+    if np.all(np.isnan(band_m)):
         raise TouchdownError(f"DEM file {path} holds no data (every pixel is no-data)")
-    return band, pixel
+    return band_m, pixel
 
 
 def _linear_units(crs: object) -> tuple[str, float] | None:

@@ -26,7 +26,7 @@ import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from touchdown.files import atomic_write  # noqa: E402
-from touchdown.metrics import summarize  # noqa: E402
+from touchdown.metrics import HAZARD_TAU_DEM, summarize  # noqa: E402
 from touchdown.params import Params  # noqa: E402
 from touchdown.policies import PolicySpec  # noqa: E402
 from touchdown.terrain import make_terrain, parse_terrain_label  # noqa: E402
@@ -101,16 +101,23 @@ def physical_table(episodes: pd.DataFrame, beta: float) -> pd.DataFrame:
     out = []
     for keys, group in episodes.groupby(by, sort=False):
         row = dict(zip(by, keys if isinstance(keys, tuple) else (keys,), strict=True))
-        s = summarize(group["landing_value"].to_numpy(), beta)
+        s = summarize(group["landing_value"].to_numpy(), beta, tau=HAZARD_TAU_DEM)
         row.update(
             label=PolicySpec.parse(str(row["policy"])).label,
             grids=int(group["grid"].nunique()),
             sigma_noise=float(group["sigma_noise"].mean()),
             mean=s.mean,
+            mean_lo=s.mean_lo,
+            mean_hi=s.mean_hi,
             P1=s.p1,
+            P1_lo=s.p1_lo,
+            P1_hi=s.p1_hi,
             CE=s.ce,
             CE_lo=s.ce_lo,
             CE_hi=s.ce_hi,
+            hazard_rate=s.hazard_rate,
+            hazard_rate_lo=s.hazard_rate_lo,
+            hazard_rate_hi=s.hazard_rate_hi,
         )
         out.append(row)
     return pd.DataFrame(out)
@@ -119,7 +126,9 @@ def physical_table(episodes: pd.DataFrame, beta: float) -> pd.DataFrame:
 def _save_table(frame: pd.DataFrame, out_dir: Path, name: str) -> str:
     tables = out_dir / "tables"
     tables.mkdir(parents=True, exist_ok=True)
-    markdown = frame.to_markdown(index=False, floatfmt=".3f")
+    integral = [c for c in frame.columns if pd.api.types.is_integer_dtype(frame[c])]
+    shown = frame.astype(dict.fromkeys(integral, object)) if integral else frame
+    markdown = shown.to_markdown(index=False, floatfmt=".3f")  # integers stay integers
     atomic_write(tables / f"{name}.md", lambda p: p.write_text(markdown + "\n"))
     atomic_write(tables / f"{name}.csv", lambda p: frame.to_csv(p, index=False))
     return markdown + f"\n\n(Also as [CSV](tables/{name}.csv).)"
@@ -147,7 +156,8 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(7.5 * ncols, 4.6 * nrows), layout="constrained", squeeze=False
     )
-    values = table[["mean", "P1", "CE"]].to_numpy()
+    values = table[[f"{m}{end}" for m in ("mean", "P1", "CE") for end in ("", "_lo", "_hi")]]
+    values = values.to_numpy()
     lo, hi = float(np.min(values)), float(np.max(values))
     pad = 0.05 * (hi - lo + 1e-9)
     for n, (keys, group) in enumerate(groups):
@@ -158,7 +168,12 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
             (0.0, "P1", "C3"),
             (0.27, "CE", "C2"),
         ):
-            ax.bar(x + offset, group[metric], width=0.26, label=metric, color=colour)
+            value = group[metric].to_numpy(dtype=float)
+            err = np.vstack(
+                [value - group[f"{metric}_lo"].to_numpy(), group[f"{metric}_hi"].to_numpy() - value]
+            )
+            ax.bar(x + offset, value, width=0.26, label=metric, color=colour)
+            ax.errorbar(x + offset, value, yerr=err, fmt="none", ecolor="0.15", capsize=2, lw=0.8)
         ax.set_xticks(x, group["label"], rotation=45, ha="right", fontsize=8)
         keys = keys if isinstance(keys, tuple) else (keys,)
         ax.set_title(
@@ -171,7 +186,7 @@ def _figure(table: pd.DataFrame, refinement: pd.DataFrame, pooled: np.ndarray) -
         )
         ax.set_ylim(min(lo - pad, 0.0), hi + pad)
         ax.axhline(0, color="0.3", lw=0.8)
-        ax.set_ylabel("landing value")
+        ax.set_ylabel("landing value (95 % bootstrap intervals)")
         ax.grid(axis="y", alpha=0.3)
         ax.legend(fontsize=8, ncol=3, loc="lower left")
     for n in range(len(groups), (nrows - 1) * ncols):

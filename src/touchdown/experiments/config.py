@@ -34,9 +34,15 @@ from typing import Any
 
 from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
-from touchdown.policies import PolicySpec, applies_under, distinct_policies, expand_policies
+from touchdown.policies import (
+    POLICY_SENSORS,
+    PolicySpec,
+    applies_under,
+    distinct_policies,
+    expand_policies,
+)
 
-PRESETS = ("quick", "paper", "paper-large", "deployable")
+PRESETS = ("quick", "paper", "paper-large", "deployable", "learned")
 _STUDY_KEYS = {
     "name",
     "seed",
@@ -52,8 +58,9 @@ _STUDY_KEYS = {
     "timed",
     "terrain",
     "terrain_params",
+    "baseline",
 }
-_TOP_KEYS = {"name", "description", "params", "products", "study"}
+_TOP_KEYS = {"name", "description", "params", "products", "include", "study"}
 #: What a study is for in the report: "eval" (figures, tables), "tuning" (chooses λ, α).
 ROLES = ("eval", "tuning")
 
@@ -81,8 +88,12 @@ class Study:
             (model §7; the batched engine times whole blocks): the rows the compute-time
             product reads for the closed-form policies.
         terrain: Whole-terrain generator of its grids (``smooth``: model §2's default;
-            ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement).
+            ``lunar``: synthetic DEMs, σ_noise from each terrain's refinement; ``dem``: the
+            windows, start cells and noise seeds of one DEM file, :mod:`touchdown.dem.site`).
         terrain_params: The generator's parameters, as sorted (name, value) pairs.
+        baseline: The policy its paired tables compare every other one with in the report
+            (a canonical key among ``policies``); ``None``: ``mean`` if it runs, else the
+            first policy.
 
     """
 
@@ -100,6 +111,7 @@ class Study:
     timed: bool = False
     terrain: str = "smooth"
     terrain_params: tuple[tuple[str, Any], ...] = ()
+    baseline: str | None = None
 
     @property
     def regimes(self) -> list[tuple[float, float]]:
@@ -119,6 +131,10 @@ class Experiment:
     description: str = ""
     #: Report products to write (their letters, e.g. ``("i",)``); empty: every product.
     products: tuple[str, ...] = ()
+    #: What the command line changed since the file (``grids``, ``k``, …), for the report.
+    changed: tuple[str, ...] = ()
+    #: The studies taken from the presets of the ``include`` key (their names, in order).
+    included: tuple[str, ...] = ()
 
     def with_params(self, changes: dict[str, Any]) -> Experiment:
         """Problem options applied to every study: ``k`` and ``sigma_noise`` replace each
@@ -130,7 +146,12 @@ class Experiment:
         rest = {key: value for key, value in changes.items() if key not in regime}
         params = self.params.with_(**rest) if rest else self.params
         studies = tuple(_with_regime(s, regime) for s in self.studies)
-        return dataclasses.replace(self, params=params, studies=studies)
+        if "sensor" in rest:
+            for study in studies:
+                if study.sensors is None:
+                    check_sensors(study.policies, (params.sensor,), f"study {study.name!r}")
+        changed = tuple(dict.fromkeys([*self.changed, *changes]))
+        return dataclasses.replace(self, params=params, studies=studies, changed=changed)
 
     def scale_grids(self, factor: float) -> Experiment:
         """Every study's grids per regime multiplied by ``factor`` (rounded, at least 1)."""
@@ -140,7 +161,8 @@ class Experiment:
         for s in self.studies:
             grids = max(1, round(s.grids * factor))
             studies.append(Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)}))
-        return dataclasses.replace(self, studies=tuple(studies))
+        changed = tuple(dict.fromkeys([*self.changed, "grid_scale"]))
+        return dataclasses.replace(self, studies=tuple(studies), changed=changed)
 
     def with_grids(self, grids: int) -> Experiment:
         """Every study cut (or grown) to ``grids`` grids per regime."""
@@ -148,7 +170,22 @@ class Experiment:
             Study(**{**_as_dict(s), "grids": grids, "block": min(s.block, grids)})
             for s in self.studies
         )
-        return dataclasses.replace(self, studies=studies)
+        changed = tuple(dict.fromkeys([*self.changed, "grids"]))
+        return dataclasses.replace(self, studies=studies, changed=changed)
+
+
+def check_sensors(policies: tuple[PolicySpec, ...], sensors: tuple[str, ...], where: str) -> None:
+    """Refuse a policy that applies under none of the sensors a study runs (``decode`` in a
+    ``gaussian``-only study): it would be dropped silently, as ``compare`` refuses it.
+    """
+    for policy in policies:
+        if not any(applies_under(policy, sensor) for sensor in sensors):
+            only = ", ".join(POLICY_SENSORS.get(policy.name, ()))
+            raise TouchdownError(
+                f"{where}: policy {policy.key!r} runs only under sensor {only}, and the study "
+                f"runs under {', '.join(sensors)}; drop it or list its sensor in the study's "
+                "sensors"
+            )
 
 
 def _as_dict(study: Study) -> dict[str, Any]:
@@ -212,7 +249,9 @@ def _int(value: Any, where: str, key: str, minimum: int) -> int:
     return value
 
 
-def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+def _terrain(
+    raw: dict[str, Any], where: str, params: Params | None = None
+) -> tuple[str, tuple[tuple[str, Any], ...]]:
     """A study's ``terrain`` and ``[study.terrain_params]``, checked in one line each."""
     from touchdown.terrain import terrain_generators
 
@@ -238,10 +277,17 @@ def _terrain(raw: dict[str, Any], where: str) -> tuple[str, tuple[tuple[str, Any
     from touchdown.terrain import check_generator_options
 
     try:
-        check_generator_options(name, options)
+        check_generator_options(name, options, params)
     except TouchdownError as exc:
         raise TouchdownError(f"{where}: terrain_params: {exc}") from None
-    return name, tuple(sorted(options.items()))
+    return name, tuple(sorted((key, _frozen(value)) for key, value in options.items()))
+
+
+def _frozen(value: Any) -> Any:
+    """A TOML value with its lists as tuples (a study's settings are hashable)."""
+    if isinstance(value, list | tuple):
+        return tuple(_frozen(v) for v in value)
+    return value
 
 
 def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
@@ -331,19 +377,15 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
             raise TouchdownError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
         grids = _int(raw.get("grids", 200), where, "grids", 1)
         sensors = _sensors(raw["sensors"], where) if "sensors" in raw else None
-        runs_under = sensors or (params.sensor,)
-        if not any(applies_under(p, sensor) for p in policies for sensor in runs_under):
-            raise TouchdownError(
-                f"{where}: runs nothing: none of its policies applies under sensor(s) "
-                f"{', '.join(runs_under)}"
-            )
+        check_sensors(policies, sensors or (params.sensor,), where)
         calibration = raw.get("calibration", False)
         if not isinstance(calibration, bool):
             raise TouchdownError(f"{where}: calibration must be true or false")
         timed = raw.get("timed", False)
         if not isinstance(timed, bool):
             raise TouchdownError(f"{where}: timed must be true or false")
-        terrain, terrain_params = _terrain(raw, where)
+        terrain, terrain_params = _terrain(raw, where, params)
+        baseline = _baseline(raw["baseline"], policies, where) if "baseline" in raw else None
         studies.append(
             Study(
                 name=name,
@@ -360,15 +402,63 @@ def parse_experiment(data: dict[str, Any], source: str) -> Experiment:
                 timed=timed,
                 terrain=terrain,
                 terrain_params=terrain_params,
+                baseline=baseline,
             )
         )
+    included = _included(data.get("include", []), source, params, {s.name for s in studies})
     return Experiment(
         name=str(data.get("name", source)),
         params=params,
-        studies=tuple(studies),
+        studies=(*studies, *included),
         description=str(data.get("description", "")),
         products=_products(data.get("products", []), source),
+        included=tuple(s.name for s in included),
     )
+
+
+def _included(value: Any, source: str, params: Params, names: set[str]) -> list[Study]:
+    """The studies of the presets the top-level ``include`` key names, in order: each must
+    share this experiment's ``[params]`` and add only studies of new names.
+    """
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise TouchdownError(f"{source}: include must be a list of preset names, got {value!r}")
+    studies: list[Study] = []
+    for name in value:
+        if name not in PRESETS or name == "paper-large":
+            known = ", ".join(p for p in PRESETS if p != "paper-large")
+            raise TouchdownError(f"{source}: include: {name!r} is not a preset (known: {known})")
+        if f"preset {name}" == source:
+            raise TouchdownError(f"{source}: include: a preset cannot include itself")
+        other = load_experiment(name)
+        if other.included:
+            raise TouchdownError(f"{source}: include: preset {name} includes others itself")
+        if other.params != params:
+            raise TouchdownError(f"{source}: include: preset {name} has other [params]")
+        for study in other.studies:
+            if study.name in names:
+                raise TouchdownError(
+                    f"{source}: include: study {study.name!r} of preset {name} is defined twice"
+                )
+            names.add(study.name)
+            studies.append(study)
+    return studies
+
+
+def _baseline(value: Any, policies: tuple[PolicySpec, ...], where: str) -> str:
+    """The ``baseline`` key: one of the study's policies (any spelling of it), as its key."""
+    if not isinstance(value, str) or not value:
+        raise TouchdownError(f"{where}: baseline must be a policy name, got {value!r}")
+    try:
+        key = PolicySpec.parse(value).key
+    except TouchdownError as exc:
+        raise TouchdownError(f"{where}: baseline: {exc}") from None
+    keys = [p.key for p in policies]
+    if key not in keys:
+        raise TouchdownError(
+            f"{where}: baseline {value!r} is not among the study's policies"
+            f"{did_you_mean(key, keys)} ({', '.join(keys)})"
+        )
+    return key
 
 
 def _products(value: Any, source: str | Path) -> tuple[str, ...]:
@@ -382,16 +472,12 @@ def _products(value: Any, source: str | Path) -> tuple[str, ...]:
 
 def _sensors(value: Any, where: str) -> tuple[str, ...]:
     """The ``sensors`` key: a non-empty list of distinct registered sensor names."""
-    from touchdown.sensors import SENSORS
+    from touchdown.sensor_names import check_sensor_name
 
     if not isinstance(value, list) or not value:
         raise TouchdownError(f"{where}: sensors must be a non-empty list of sensor names")
     for name in value:
-        if name not in SENSORS:
-            raise TouchdownError(
-                f"{where}: unknown sensor {name!r}{did_you_mean(str(name), SENSORS)} "
-                f"(known: {', '.join(SENSORS)})"
-            )
+        check_sensor_name(name, f"{where}: ")
     if len(set(value)) != len(value):
         raise TouchdownError(f"{where}: a sensor is listed twice")
     return tuple(str(name) for name in value)

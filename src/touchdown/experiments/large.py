@@ -9,15 +9,19 @@ that the calibration table is the ``paper`` preset's heuristics' (the batched en
 the tallies too, so the copy costs little; folding them into the 20,000-grid study would
 only narrow that table's intervals). Studies on other terrains
 (the lunar DEMs, about 40 ms per episode) and the ``timed`` studies (every decision timed alone
-through ``run_episode``) keep the paper's grids. Grids 0 … N − 1 of a seed
+through ``run_episode``) keep the paper's grids. The studies ``paper`` takes from another preset
+(its ``include`` key: product (i)'s ``deployable`` studies) are left out: their own preset and
+``paper`` run them. Grids 0 … N − 1 of a seed
 are drawn as model §2 says, so the first grids are the ``paper`` preset's.
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
-from touchdown.experiments.config import Experiment, Study
+if TYPE_CHECKING:  # config loads this preset: the derivation needs only the two dataclasses
+    from touchdown.experiments.config import Experiment, Study
 
 HEURISTIC_GRIDS = 20_000
 MCTS_GRIDS = 1000
@@ -34,6 +38,8 @@ def paper_large(paper: Experiment) -> Experiment:
     """``paper`` with its heuristic studies at 20,000 grids and its MCTS at ≤ 1000."""
     studies: list[Study] = []
     for study in paper.studies:
+        if study.name in paper.included:
+            continue  # another preset's studies (product (i), ``deployable``): not enlarged
         if getattr(study, "terrain", "smooth") != "smooth" or study.timed:
             studies.append(study)  # lunar terrain (≈ 40 ms per episode), decision timing
             continue
@@ -63,10 +69,12 @@ def paper_large(paper: Experiment) -> Experiment:
                     calibration=False,
                 )
             )
-    return Experiment(
+    return replace(
+        paper,
         name="paper-large",
-        params=paper.params,
+        products=(),
         studies=tuple(studies),
+        included=(),
         description=(
             f"The paper preset with every heuristic study on the default terrain at "
             f"{HEURISTIC_GRIDS} grids per regime, MCTS policies on the paper's grids (at most "

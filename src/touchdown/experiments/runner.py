@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import socket
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -28,7 +29,7 @@ from touchdown.experiments.reuse import plan_reuse, reused_rows
 from touchdown.files import atomic_write
 from touchdown.params import Params
 from touchdown.policies import PolicySpec, applies_under
-from touchdown.sweep import CALIBRATION_COLUMNS, EPISODE_COLUMNS, episode_rows
+from touchdown.sweep import CALIBRATION_COLUMNS, EPISODE_COLUMNS, SITE_COLUMNS, episode_rows
 
 EXECUTORS = ("serial", "processes", "dask")
 #: Columns that are measurements of wall time, so they differ between runs.
@@ -73,10 +74,33 @@ class Task:
         return (self.last - self.first) * len(self.policies)
 
 
-def plan_tasks(experiment: Experiment) -> list[Task]:
-    """Every task of the experiment, in a fixed order."""
+def grid_blocks(
+    grids: int, block: int, earlier: Sequence[Sequence[int]] = ()
+) -> list[tuple[int, int]]:
+    """The [first, last) grid blocks of a study of ``grids`` grids in blocks of ``block``.
+
+    ``earlier`` lists the (grids, block) of the runs a resumed study extends (the manifest's
+    ``extended_from``), oldest first: their grids keep their own blocks, so their stored
+    shards are found again, and only the new grids are planned afresh.
+    """
+    out: list[tuple[int, int]] = []
+    start = 0
+    for end, size in [*((int(g), int(b)) for g, b in earlier), (grids, block)]:
+        for first in range(start, end, size):
+            out.append((first, min(first + size, end)))
+        start = max(start, end)
+    return out
+
+
+def plan_tasks(
+    experiment: Experiment, extended: Mapping[str, Sequence[Sequence[int]]] | None = None
+) -> list[Task]:
+    """Every task of the experiment, in a fixed order; ``extended`` gives, per study, the
+    earlier (grids, block) of a study whose grids a resume extends (:func:`grid_blocks`).
+    """
     tasks = []
     for study in experiment.studies:
+        blocks = grid_blocks(study.grids, study.block, (extended or {}).get(study.name, ()))
         sensors = study.sensors or (experiment.params.sensor,)
         for sensor in sensors:
             policies = tuple(p for p in study.policies if applies_under(p, sensor))
@@ -84,8 +108,7 @@ def plan_tasks(experiment: Experiment) -> list[Task]:
                 continue
             for k, sigma in study.regimes:
                 params = experiment.params.with_(k=k, sigma_noise=sigma, sensor=sensor)
-                for first in range(0, study.grids, study.block):
-                    last = min(first + study.block, study.grids)
+                for first, last in blocks:
                     tasks.append(
                         Task(
                             study.name,
@@ -125,6 +148,7 @@ def run_task(task: Task) -> pd.DataFrame:
             terrain_options=dict(task.terrain_params),
         )
         columns = list(EPISODE_COLUMNS) + (list(CALIBRATION_COLUMNS) if task.calibration else [])
+        columns += [c for c in SITE_COLUMNS if rows and c in rows[0]]  # a DEM site's windows
         frame = pd.DataFrame(rows, columns=columns)
         frame.insert(0, "study", task.study)
         frame.insert(1, "role", task.role)
@@ -163,9 +187,32 @@ def _serial(tasks: list[Task], workers: int, address: str | None) -> Iterator[tu
         yield task, run_task(task)
 
 
+def _ignore_interrupt() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it ends the workers at once)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _end_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now: cancel what has not started and terminate the worker processes, so
+    that an interrupted run exits at once instead of waiting for the tasks under way (their
+    shards are never written; finished shards are kept).
+    """
+    processes = list(getattr(pool, "_processes", {}).values())  # no public handle on them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    deadline = time.monotonic() + 0.5
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+        if process.is_alive():
+            process.kill()
+
+
 def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator[tuple[Task, Any]]:
     modules = plugins.loaded()
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupt)
+    try:
         pending: dict[Future[pd.DataFrame], Task] = {}
         queue = iter(tasks)
         for task in queue:
@@ -180,6 +227,10 @@ def _processes(tasks: list[Task], workers: int, address: str | None) -> Iterator
                 nxt = next(queue, None)
                 if nxt is not None:
                     pending[pool.submit(_run_in_worker, nxt, modules)] = nxt
+    except BaseException:  # Ctrl-C, a failed task, or the stream closed early
+        _end_workers(pool)
+        raise
+    pool.shutdown()
 
 
 class _Dask:
@@ -249,7 +300,48 @@ _EXECUTORS: dict[str, Callable[[list[Task], int, str | None], Iterable[tuple[Tas
 PILOT_GRIDS = 3
 
 
-def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> float:
+def _own_policies(task: Task) -> tuple[PolicySpec, ...]:
+    taken = {key for key, _ in task.reuse}
+    return tuple(p for p in task.policies if p.key not in taken)
+
+
+def pilot_grid_runs(tasks: list[Task], pilot_grids: int = PILOT_GRIDS) -> tuple[int, int]:
+    """(grids the pilot of :func:`estimate_seconds` runs, grids the run itself runs), each
+    grid counted with its task's whole policy set: the pilot's are one after another, the
+    run's as many at once as ``workers`` (the caller divides).
+    """
+    pilot = 0
+    run = 0
+    keys: set[tuple[tuple[PolicySpec, ...], Params]] = set()
+    warm: set[tuple[PolicySpec, ...]] = set()
+    for task in tasks:
+        own = _own_policies(task)
+        if not own:
+            continue
+        run += task.last - task.first
+        if (own, task.params) not in keys:
+            keys.add((own, task.params))
+            pilot += 1 + max(1, min(pilot_grids, task.last - task.first))
+            if own not in warm:
+                warm.add(own)
+                pilot += 1
+    return pilot, run
+
+
+def worth_a_pilot(tasks: list[Task], workers: int, pilot_grids: int = PILOT_GRIDS) -> bool:
+    """Whether the timed pilot is shorter than the run it would estimate: a run of a few
+    grids per policy set and regime is over sooner than its pilot would be.
+    """
+    pilot, run = pilot_grid_runs(tasks, pilot_grids)
+    return pilot < run / max(1, min(workers, os.cpu_count() or workers))
+
+
+def estimate_seconds(
+    tasks: list[Task],
+    workers: int,
+    pilot_grids: int = PILOT_GRIDS,
+    timings: dict[str, float] | None = None,
+) -> float:
     """Estimated wall time of ``tasks`` on ``workers`` workers, from a short timed pilot.
 
     For every distinct (policy set, regime) of the tasks the pilot runs the task's policies as
@@ -262,14 +354,17 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
     executors hand them out, so one long task is not divided among idle workers, and more
     workers than the machine has cores run no faster than that many. A policy a task takes
     from an earlier task (:attr:`Task.reuse`) costs nothing: its source comes first in the
-    order, so it is usually stored by then.
+    order, so it is usually stored by then. ``timings``, if given, receives the seconds of
+    the untimed warm-up grids (``warmup``: imports and compiled kernels, loaded once and
+    reused by the run) and of the timed pilot proper (``pilot``).
     """
+    start = time.perf_counter()
+    warmup = 0.0
     model: dict[tuple[tuple[PolicySpec, ...], Params], tuple[float, float]] = {}
     warm: set[tuple[PolicySpec, ...]] = set()
     costs = []
     for task in tasks:
-        taken = {key for key, _ in task.reuse}
-        own = tuple(p for p in task.policies if p.key not in taken)
+        own = _own_policies(task)
         if not own:
             costs.append(0.0)
             continue
@@ -277,7 +372,9 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
         key = (task.policies, task.params)
         if key not in model:
             if task.policies not in warm:
+                t0 = time.perf_counter()
                 run_task(replace(task, first=0, last=1))
+                warmup += time.perf_counter() - t0
                 warm.add(task.policies)
             n = max(1, min(pilot_grids, task.last - task.first))
             one = _timed(replace(task, first=task.first, last=task.first + 1))
@@ -286,6 +383,9 @@ def estimate_seconds(tasks: list[Task], workers: int, pilot_grids: int = PILOT_G
             model[key] = (max(one - per_grid, 0.0), per_grid)
         fixed, per_grid = model[key]
         costs.append(fixed + per_grid * (task.last - task.first))
+    if timings is not None:
+        timings["warmup"] = warmup
+        timings["pilot"] = time.perf_counter() - start - warmup
     return fifo_makespan(costs, min(workers, os.cpu_count() or workers))
 
 
@@ -313,7 +413,33 @@ def finished_shards(out: str | Path) -> set[str]:
 def pending_tasks(experiment: Experiment, out: str | Path) -> list[Task]:
     """The tasks whose shards are not yet under ``OUT/episodes``."""
     done = finished_shards(out)
-    return [t for t in plan_tasks(experiment) if t.shard_name not in done]
+    extended = _extended(_stored_manifest(out), _manifest(experiment))
+    return [t for t in plan_tasks(experiment, extended) if t.shard_name not in done]
+
+
+def _stored_manifest(out: str | Path) -> dict[str, Any] | None:
+    path = Path(out) / "experiment.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _extended(stored: dict[str, Any] | None, new: dict[str, Any]) -> dict[str, list[list[int]]]:
+    """Per study whose grids the new experiment extends: the earlier (grids, block) runs,
+    oldest first (the stored ``extended_from`` and the stored run itself).
+    """
+    if stored is None:
+        return {}
+    out = {}
+    studies = {s["name"]: s for s in new["studies"]}
+    for old in stored.get("studies", []):
+        study = studies.get(old["name"])
+        if study is None:
+            continue
+        earlier = [list(pair) for pair in old.get("extended_from", [])]
+        if study["grids"] > old["grids"]:
+            earlier.append([old["grids"], old["block"]])
+        if earlier:
+            out[old["name"]] = earlier
+    return out
 
 
 def check_out(experiment: Experiment, out: str | Path, resume: bool) -> dict[str, Any]:
@@ -327,6 +453,10 @@ def check_out(experiment: Experiment, out: str | Path, resume: bool) -> dict[str
     if resume and (out / "experiment.json").is_file():
         stored = json.loads((out / "experiment.json").read_text())
         _check_extends(stored, json.loads(json.dumps(manifest, default=str)), out)
+        for entry in manifest["studies"]:  # the earlier grids of a study a resume extends
+            earlier = _extended(stored, manifest).get(entry["name"])
+            if earlier:
+                entry["extended_from"] = earlier
         # the stored shards' modules stay recorded when a resume leaves one out
         imports = {**stored.get("imports", {}), **manifest.get("imports", {})}
         if imports:
@@ -448,9 +578,18 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
         study = studies.get(old["name"])
         if study is None:
             return f"study {old['name']!r} is stored but no longer in the experiment"
+        grown = isinstance(study.get("grids"), int) and study["grids"] > old.get("grids", 0)
         for key in list(old) + [k for k in study if k not in old]:
+            if key in ("extended_from", "baseline") or (grown and key in ("grids", "block")):
+                # more grids: the stored ones keep their blocks, the new ones run; a baseline
+                # is the report's, not the rows'
+                continue
             if old.get(key) != study.get(key):
-                return f"study {old['name']!r} {key} was {old.get(key)!r}, now {study.get(key)!r}"
+                hint = " (a resume may add grids, not remove them)" if key == "grids" else ""
+                return (
+                    f"study {old['name']!r} {key} was {old.get(key)!r}, now "
+                    f"{study.get(key)!r}{hint}"
+                )
     return None
 
 
@@ -479,6 +618,8 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
         if s.terrain != "smooth" or s.terrain_params:
             entry["terrain"] = s.terrain
             entry["terrain_params"] = dict(s.terrain_params)
+        if s.baseline is not None:
+            entry["baseline"] = s.baseline
         studies.append(entry)
     manifest: dict[str, Any] = {
         "name": experiment.name,
@@ -488,6 +629,8 @@ def _manifest(experiment: Experiment) -> dict[str, Any]:
     }
     if experiment.products:
         manifest["products"] = list(experiment.products)
+    if experiment.changed:  # what the command line changed since the file (the report says)
+        manifest["changed"] = list(experiment.changed)
     if plugins.LOADED:  # only then: manifests of runs without --import stay as they were
         manifest["imports"] = plugins.loaded()
     return manifest

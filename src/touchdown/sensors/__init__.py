@@ -5,7 +5,14 @@ Bayesian belief. ``Params.sensor`` names the one an episode uses.
 """
 
 from touchdown.sensors import designed, gaussian  # noqa: F401  (registers the built-ins)
-from touchdown.sensors.base import SENSORS, Sensor, register_sensor, sensor_for, sensor_names
+from touchdown.sensors.base import (
+    SENSORS,
+    Sensor,
+    register_sensor,
+    sensor_for,
+    sensor_names,
+    unregister_sensor,
+)
 from touchdown.sensors.designed import DesignedSensor
 from touchdown.sensors.gaussian import GaussianSensor, measurement_variance
 
@@ -18,4 +25,5 @@ __all__ = [
     "register_sensor",
     "sensor_for",
     "sensor_names",
+    "unregister_sensor",
 ]

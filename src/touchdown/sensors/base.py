@@ -15,9 +15,10 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from touchdown.belief import Belief
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
-from touchdown.sensing import Belief
+from touchdown.sensor_names import add_sensor_name, remove_sensor_name
 from touchdown.terrain import Terrain
 
 Array = NDArray[np.float64]
@@ -48,10 +49,18 @@ def register_sensor(name: str) -> Callable[[SensorClass], SensorClass]:
 
     def decorate(cls: SensorClass) -> SensorClass:
         SENSORS[name] = cls
+        add_sensor_name(name)
         sensor_for.cache_clear()
         return cls
 
     return decorate
+
+
+def unregister_sensor(name: str) -> None:
+    """Forget the sensor registered under ``name`` (its class and its name)."""
+    SENSORS.pop(name, None)
+    remove_sensor_name(name)
+    sensor_for.cache_clear()
 
 
 def sensor_names() -> list[str]:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from touchdown.belief import Belief, designed_update, sigma_after
 from touchdown.params import Params
-from touchdown.sensing import Belief, designed_update, sigma_after
 from touchdown.sensors.base import Array, register_sensor
 from touchdown.terrain import Terrain
 

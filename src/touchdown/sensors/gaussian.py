@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
+from touchdown.belief import Belief, schedule
 from touchdown.grid import footprint_window
 from touchdown.params import Params
-from touchdown.sensing import Belief, schedule
 from touchdown.sensors.base import Array, register_sensor
 from touchdown.terrain import Terrain
 

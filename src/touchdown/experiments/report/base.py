@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -46,13 +47,30 @@ PAPER_TERRAIN = "smooth"
 CLAIM_BOOT = 1000
 
 
+#: A paragraph that only says its rows are absent: ``Missing: …`` or ``Leak: missing (…).``
+_MISSING = re.compile(
+    r"^(?:Missing: (?P<why>.+)|(?P<what>[^\n:]{1,60}): missing \((?P<why2>.+)\)\.?)$", re.S
+)
+
+
 @dataclass
 class Report:
-    """Accumulates Markdown sections and writes figures and tables under ``out``."""
+    """Accumulates Markdown sections and writes figures and tables under ``out``.
+
+    A section without its rows is not printed: a product says so with :meth:`missing` (or
+    with a ``Missing: …`` paragraph, which :meth:`add` takes out), and the report lists every
+    such section once, at its end (:attr:`omitted`). While :attr:`demote` is set, headings are
+    one level deeper (the paper's products under a heading that says they compare with it).
+    """
 
     out: Path
     beta: float
     sections: list[str] = field(default_factory=list)
+    #: (section, why it is left out), in the order met.
+    omitted: list[tuple[str, str]] = field(default_factory=list)
+    #: Levels added to every heading of the blocks being added.
+    demote: int = 0
+    _heading: str = field(default="", repr=False)
 
     def figure(self, fig: plt.Figure, name: str) -> str:
         """Save ``fig`` as PNG and PDF; return the Markdown image line."""
@@ -69,16 +87,61 @@ class Report:
         """Save ``frame`` as Markdown, CSV and LaTeX; return the Markdown text."""
         tables = self.out / "tables"
         tables.mkdir(parents=True, exist_ok=True)
-        markdown = frame.to_markdown(index=False, floatfmt=floatfmt)
+        markdown = markdown_table(frame, floatfmt)
         atomic_write(tables / f"{name}.md", lambda p: p.write_text(markdown + "\n"))
         atomic_write(tables / f"{name}.csv", lambda p: frame.to_csv(p, index=False))
         latex = frame.to_latex(index=False, float_format=lambda v: format(v, floatfmt))
         atomic_write(tables / f"{name}.tex", lambda p: p.write_text(latex))
         return markdown + f"\n\n(Also as [CSV](tables/{name}.csv) and [LaTeX](tables/{name}.tex).)"
 
+    def missing(self, section: str, why: str) -> None:
+        """Leave ``section`` out, to be listed once at the end with ``why``."""
+        self.omitted.append((section.lstrip("# ").strip(), why.strip().rstrip(".")))
+
     def add(self, text: str) -> None:
-        """Append a Markdown block."""
-        self.sections.append(text)
+        """Append a Markdown block; paragraphs that only say their rows are missing are taken
+        out (and listed at the end), and a block left with nothing but its headings is
+        dropped.
+        """
+        kept: list[str] = []
+        heading = self._heading
+        dropped = False
+        for paragraph in text.split("\n\n"):
+            if paragraph.startswith("#"):
+                heading = paragraph.splitlines()[0].lstrip("# ")
+                self._heading = heading
+            match = _MISSING.match(paragraph.strip())
+            if match is None:
+                kept.append(paragraph)
+                continue
+            dropped = True
+            what = match.group("what")
+            if what:
+                section = f"{heading}: {what.lower()}" if heading else what
+            else:
+                section = heading or "a section"
+            self.missing(section, match.group("why") or match.group("why2"))
+        if dropped and all(p.startswith("#") or not p.strip() for p in kept):
+            return
+        block = "\n\n".join(kept)
+        if self.demote:
+            block = re.sub(r"^(#+) ", lambda m: "#" * self.demote + m.group(0), block, flags=re.M)
+        self.sections.append(block)
+
+    def omitted_section(self) -> str | None:
+        """The closing list of what is left out, or None if nothing is."""
+        if not self.omitted:
+            return None
+        items = "\n".join(f"- {section}: {why}." for section, why in dict.fromkeys(self.omitted))
+        return "## Not in this report\n\nLeft out for want of their rows (or as asked):\n\n" + items
+
+
+def markdown_table(frame: pd.DataFrame, floatfmt: str = ".3f") -> str:
+    """``frame`` as a Markdown table: floats at ``floatfmt``, integers as integers (a frame
+    of numbers alone would otherwise print ``100`` as ``100.000``), NaN as an empty cell.
+    """
+    shown = frame.astype(object).where(frame.notna(), None)  # ints stay ints, NaN is None
+    return str(shown.to_markdown(index=False, floatfmt=floatfmt, missingval=""))
 
 
 def dedupe(frame: pd.DataFrame) -> pd.DataFrame:
@@ -114,6 +177,8 @@ class Rows:
     tuning: pd.DataFrame
     sensor: str = PAPER_SENSOR
     terrain: str = PAPER_TERRAIN
+    #: Seed of the paired bootstrap behind the claims' verdicts (model §8).
+    seed: int = 0
     #: Results computed once per Rows and shared by a product and its claims.
     cache: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
@@ -126,8 +191,11 @@ class Rows:
         manifest: dict[str, Any] | None = None,
         sensor: str = PAPER_SENSOR,
         terrain: str = PAPER_TERRAIN,
+        seed: int = 0,
     ) -> Rows:
-        """Split stored rows into the evaluation and tuning rows of one sensor and terrain."""
+        """Split stored rows into the evaluation and tuning rows of one sensor and terrain
+        (``seed``: the claims' bootstrap seed).
+        """
         frame = with_defaults(frame)
         evals_all = dedupe(frame[frame["role"] == "eval"])
         everything = pd.concat([evals_all, frame[frame["role"] != "eval"]], ignore_index=True)
@@ -142,6 +210,7 @@ class Rows:
             tuning=everything[mine & (everything["role"] == "tuning")],
             sensor=sensor,
             terrain=terrain,
+            seed=seed,
         )
 
     def for_sensor(self, sensor: str) -> Rows:

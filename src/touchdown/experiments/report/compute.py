@@ -1,4 +1,6 @@
-"""(b) Compute time per decision, beside the paper's own table, and the speed claim (model §8)."""
+"""(b) Compute time per decision, beside the paper's own table (where the experiment is the
+paper's setup), and the speed claim (model §8).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +10,6 @@ import pandas as pd
 from touchdown.errors import TouchdownError
 from touchdown.experiments.report import paper_tables
 from touchdown.experiments.report.base import (
-    CLAIM_BOOT,
     HEADLINE,
     PAPER_HEURISTICS,
     Report,
@@ -20,7 +21,14 @@ from touchdown.experiments.report.base import (
     regime,
     regime_text,
 )
-from touchdown.experiments.report.claims import ClaimResult, Evidence, decide, not_tested
+from touchdown.experiments.report.claims import (
+    CLAIM_RESAMPLES,
+    ClaimResult,
+    Evidence,
+    decide,
+    not_tested,
+)
+from touchdown.experiments.report.header import is_paper_setup
 from touchdown.experiments.report.primary import MCTS_PAIRS
 from touchdown.paired import Contrast, bootstrap_metric, interval
 from touchdown.results import load_results
@@ -114,7 +122,10 @@ def compute_table(rows: Rows) -> tuple[pd.DataFrame, tuple[float, float]]:
 def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
     """(b) Decision time per policy, and the paper's numbers beside them."""
     if rows.evals.empty:
-        report.add("## (b) Compute time per decision\n\nMissing: no evaluation rows.")
+        report.missing(
+            "(b) Compute time per decision",
+            f"no evaluation rows under the `{rows.sensor}` sensor on the `{rows.terrain}` terrain",
+        )
         return []
     table, where = compute_table(rows)
     paper = paper_tables.compute_time().merge(table[["policy", "label", "mean_ms", "median_ms"]],
@@ -142,7 +153,7 @@ def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
             floatfmt=".4f",
         )
     )
-    if not paper.empty:
+    if not paper.empty and is_paper_setup(rows.manifest):
         text += (
             "\n\nBeside the paper's Table `tab:compute_time` (its machine: single-threaded "
             "AMD Ryzen 9 9900X3D; a different implementation), with the difference:\n\n"
@@ -153,10 +164,20 @@ def compute_product(report: Report, rows: Rows) -> list[ClaimResult]:
 
 
 def claim_heuristics_faster(rows: Rows) -> ClaimResult:
-    """Mean decision time of the MCTS baselines ≥ 10× that of the paper's heuristics."""
+    """Mean decision time of the MCTS baselines ≥ 10× that of the paper's heuristics.
+
+    The times are what the rows hold: each decision timed alone (model §7) by the sweep, in
+    its worker processes, which share the machine with each other — not an idle
+    single-threaded timing (``benchmarks/step_time.py`` and ``benchmarks/mcts_time.py`` give
+    that). The claim's text says so, and names what makes the frozen-belief MCTS cheap: its
+    rollouts are memoised per (cell, altitude) (:mod:`touchdown.mcts.memo`).
+    """
     text = (
         "The heuristics are orders of magnitude faster than MCTS (mean decision time ratio "
-        f"MCTS / heuristics ≥ {SPEED_RATIO:g}, {regime_text(*HEADLINE)})"
+        f"MCTS / heuristics ≥ {SPEED_RATIO:g}, {regime_text(*HEADLINE)}; each decision timed "
+        "alone inside the sweep's worker processes, which share the machine, not an idle "
+        "single-threaded timing; the frozen-belief MCTS memoises its greedy rollouts per "
+        "(cell, altitude), so its 700 iterations cost a fraction of a millisecond)"
     )
     # decision times alone (model §7): only episodes timed decision by decision count, not
     # the batched engine's block time (which includes the looks)
@@ -173,19 +194,20 @@ def claim_heuristics_faster(rows: Rows) -> ClaimResult:
     times = aligned(frame, [*heuristics, *mcts], column="timed_mean")
     if len(times) == 0:
         return not_tested(text, "no grid on which the heuristics and MCTS were both timed")
-    point, boot = bootstrap_metric(times, "mean", rows.beta, CLAIM_BOOT)
+    point, boot = bootstrap_metric(times, "mean", rows.beta, CLAIM_RESAMPLES, rows.seed)
     h = len(heuristics)
     ratio = float(point[h:].mean() / point[:h].mean())
-    lo, hi = interval(boot[:, h:].mean(axis=1) / boot[:, :h].mean(axis=1))
+    sample = boot[:, h:].mean(axis=1) / boot[:, :h].mean(axis=1)
+    lo, hi = interval(sample)
     evidence = Evidence(
         "MCTS / heuristics mean ms per decision",
-        Contrast(len(times), ratio, lo, hi),
+        Contrast(len(times), ratio, lo, hi, sample),
         sign=1,
         threshold=SPEED_RATIO,
     )
     note = (
         f"heuristics {point[:h].mean():.4f} ms ({', '.join(label(p) for p in heuristics)}), "
-        f"MCTS {point[h:].mean():.3f} ms"
+        f"MCTS {point[h:].mean():.3f} ms (rollouts memoised per (cell, altitude))"
     )
     return decide(text, [evidence], note=note)
 

@@ -5,7 +5,9 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 
+import numpy as np
 import pandas as pd
 
 from touchdown.experiments.report.alpha import alpha_table
@@ -15,21 +17,29 @@ from touchdown.experiments.report.base import (
     PAPER_HEURISTICS,
     Report,
     Rows,
+    aligned,
     is_heuristic,
     label,
+    metrics,
     ordered,
-    per_policy,
     regime_text,
+    seeds_text,
 )
 from touchdown.experiments.report.claims import (
+    MARGIN,
     ClaimResult,
     Evidence,
+    as_evaluated,
+    coincidence_note,
+    coinciding,
     decide,
     difference,
     missing_policies,
     not_tested,
 )
 from touchdown.files import atomic_write
+from touchdown.metrics import summary_columns
+from touchdown.params import Params
 from touchdown.plots import primary_figure
 from touchdown.policies import PolicySpec
 from touchdown.sweep import summary_table
@@ -71,7 +81,8 @@ def primary_product(
         return []
     figure_results(report, table, name, rows.regime(*HEADLINE), HEADLINE, rows.beta)
     report.add(
-        f"{heading}\n\n![{name}](figures/{name}.png)\n\n" + report.table(table[COLUMNS], name)
+        f"{heading}\n\n![{name}](figures/{name}.png)\n\n"
+        + report.table(table[[*COLUMNS[:3], *summary_columns(table.columns)]], name)
     )
     return []
 
@@ -103,8 +114,8 @@ def figure_results(
 
 
 def tuned_greedy_cvar(rows: Rows, present: set[str]) -> str:
-    """Greedy CVaR at the α the tuning sweep chose for k = 15 (best CE), if it was evaluated;
-    otherwise the paper's ``cvar:alpha=0.8``.
+    """Greedy CVaR at the α the tuning sweep chose for k = 15 (best CE on the tuning grids),
+    if it was evaluated; otherwise the paper's ``cvar:alpha=0.8``.
     """
     sweep = alpha_table(rows.tuning, rows.beta)
     if sweep.empty:
@@ -117,7 +128,9 @@ def tuned_greedy_cvar(rows: Rows, present: set[str]) -> str:
 
 
 def claim_risk_averse_beat_mean(rows: Rows) -> ClaimResult:
-    """Every exploratory risk-averse policy and CVaR at its tuned α beat Mean (P1 and CE)."""
+    """Every exploratory risk-averse policy and CVaR at its tuned α beat Mean (P1 and CE);
+    policies that coincide on the evaluation grids are named and counted once.
+    """
     text = (
         f"{WHERE.capitalize()} every exploratory risk-averse policy and CVaR at its tuned α "
         "beat Mean on P1 and CE"
@@ -128,8 +141,46 @@ def claim_risk_averse_beat_mean(rows: Rows) -> ClaimResult:
     missing = missing_policies(frame, ["mean", *policies], WHERE)
     if missing:
         return not_tested(text, missing)
-    evidence = [difference(frame, p, "mean", m, rows.beta) for p in policies for m in ("p1", "ce")]
-    return decide(text, evidence)
+    groups = coinciding(frame, policies)
+    evidence = [
+        difference(frame, g[0], "mean", m, rows.beta, seed=rows.seed)
+        for g in groups
+        for m in ("p1", "ce")
+    ]
+    return decide(text, evidence, note=coincidence_note(frame, groups))
+
+
+def _problem(rows: Rows) -> Params:
+    """The experiment's problem parameters (the model's defaults where the manifest has none)."""
+    raw = dict(rows.manifest.get("params", {}))
+    if raw.get("start") is not None:
+        raw["start"] = tuple(raw["start"])
+    return Params(**raw)
+
+
+def tuned_pick(rows: Rows, candidates: Sequence[str], stat: int) -> tuple[str, str]:
+    """The candidate (an evaluated policy key) with the best summary ``stat`` (0 mean, 1 P1,
+    2 CE) on the tuning grids of the headline regime — where the tuning sweeps ran it under
+    any equivalent key — over the tuning grids every candidate with tuning rows ran; and a
+    note saying so. ("", what is missing) without tuning rows of any candidate. The pick is
+    then tested on the evaluation grids, never on the grids it was picked on (model §8).
+    """
+    tuning = rows.regime(*HEADLINE, tuning=True)
+    if tuning.empty:
+        return "", f"no tuning rows {WHERE} to pick from"
+    mapped = as_evaluated(tuning, candidates, _problem(rows))
+    have = [c for c in candidates if c in set(mapped["policy"])]
+    values = aligned(mapped, have) if have else np.empty((0, 0))
+    if len(values) == 0:
+        return "", f"no tuning rows of {', '.join(candidates)} {WHERE} to pick from"
+    scores = [metrics(values[:, j], rows.beta)[stat] for j in range(len(have))]
+    best = have[int(np.argmax(scores))]
+    name = ("mean", "P1", "CE")[stat]
+    note = (
+        f"picked by {name} on {len(values)} tuning grids ({seeds_text(mapped)}) among "
+        f"{', '.join(label(c) for c in have)}: {label(best)}; tested on the evaluation grids"
+    )
+    return best, note
 
 
 def _risk_averse(present: set[str]) -> list[str]:
@@ -137,42 +188,49 @@ def _risk_averse(present: set[str]) -> list[str]:
 
 
 def _best_risk_averse(rows: Rows, stat: int) -> tuple[pd.DataFrame, str, str]:
-    """(headline rows, best risk-averse heuristic by summary ``stat`` (0 mean, 1 P1, 2 CE), what
-    is missing for the comparison with Mean); the best is "" when something is missing.
+    """(headline evaluation rows, the risk-averse heuristic picked on the tuning grids by
+    summary ``stat`` (0 mean, 1 P1, 2 CE), its note); the pick is "" and the note says what is
+    missing when something is.
     """
     frame = rows.regime(*HEADLINE)
     missing = missing_policies(frame, ["mean"], WHERE)
     risk = _risk_averse(set(frame["policy"])) if not frame.empty else []
     if missing or not risk:
         return frame, "", missing or f"no risk-averse heuristic of the paper {WHERE}"
-    stats = per_policy(frame, rows.beta)
-    return frame, max(risk, key=lambda p: stats[p][stat]), ""
+    best, note = tuned_pick(rows, risk, stat)
+    return frame, best, note
 
 
 def claim_mean_fares_well_on_average(rows: Rows) -> ClaimResult:
-    """Mean's average landing value is at least the best risk-averse heuristic's."""
+    """Mean's average landing value is at least (non-inferiority, margin MARGIN) the best
+    risk-averse heuristic's, the best picked on the tuning grids.
+    """
     text = (
         f"Mean targeting fares well on the average {WHERE}: its mean is at least the best "
-        "risk-averse heuristic's mean"
+        f"risk-averse heuristic's mean (non-inferiority: Mean − best > −{MARGIN:g})"
     )
-    frame, best, missing = _best_risk_averse(rows, 0)
-    if missing:
-        return not_tested(text, missing)
-    evidence = [difference(frame, "mean", best, "mean", rows.beta)]
-    return decide(text, evidence, note=f"best risk-averse by mean: {label(best)}")
+    frame, best, note = _best_risk_averse(rows, 0)
+    if not best:
+        return not_tested(text, note)
+    evidence = [
+        difference(frame, "mean", best, "mean", rows.beta, threshold=-MARGIN, seed=rows.seed)
+    ]
+    return decide(text, evidence, note=f"best risk-averse {note}")
 
 
 def claim_mean_weaker_in_tail(rows: Rows) -> ClaimResult:
-    """The best risk-averse heuristic (by CE) beats Mean on P1 and CE."""
+    """The best risk-averse heuristic (by CE, picked on the tuning grids) beats Mean on P1
+    and CE.
+    """
     text = (
         "…but is weaker in the lower tail: Mean has a lower P1 and CE than the best "
         f"risk-averse heuristic {WHERE}"
     )
-    frame, best, missing = _best_risk_averse(rows, 2)
-    if missing:
-        return not_tested(text, missing)
-    evidence = [difference(frame, best, "mean", m, rows.beta) for m in ("p1", "ce")]
-    return decide(text, evidence, note=f"best risk-averse by CE: {label(best)}")
+    frame, best, note = _best_risk_averse(rows, 2)
+    if not best:
+        return not_tested(text, note)
+    evidence = [difference(frame, best, "mean", m, rows.beta, seed=rows.seed) for m in ("p1", "ce")]
+    return decide(text, evidence, note=f"best risk-averse {note}")
 
 
 def claim_exploration_hinders_mean(rows: Rows) -> ClaimResult:
@@ -186,12 +244,18 @@ def claim_exploration_hinders_mean(rows: Rows) -> ClaimResult:
     if missing:
         return not_tested(text, missing)
     return decide(
-        text, [difference(frame, "mean", "mean:explore", m, rows.beta) for m in ("p1", "ce")]
+        text,
+        [
+            difference(frame, "mean", "mean:explore", m, rows.beta, seed=rows.seed)
+            for m in ("p1", "ce")
+        ],
     )
 
 
 def claim_strongest_heuristics(rows: Rows) -> ClaimResult:
-    """Max σ expl and CVaR 0.25 expl each beat every other heuristic of the paper on CE."""
+    """Max σ expl and CVaR 0.25 expl each beat every other heuristic of the paper on CE;
+    policies that coincide are named and counted once.
+    """
     top = ("entropic-max:explore", "cvar:explore:alpha=0.25")
     text = f"The strongest non-MCTS strategies {WHERE} are Max σ expl and tuned CVaR expl (CE)"
     frame = rows.regime(*HEADLINE)
@@ -199,8 +263,16 @@ def claim_strongest_heuristics(rows: Rows) -> ClaimResult:
     others = [p for p in PAPER_HEURISTICS if p not in top and p in set(frame["policy"])]
     if missing or not others:
         return not_tested(text, missing or f"no other heuristic of the paper {WHERE}")
-    evidence = [difference(frame, a, b, "ce", rows.beta) for a in top for b in others]
-    return decide(text, evidence)
+    groups = coinciding(frame, [*top, *others])
+    # the strongest: the groups holding a top policy; everything else is an "other"
+    strong = [g for g in groups if g[0] in top]
+    rest = [g for g in groups if g[0] not in top]
+    if not rest:
+        return not_tested(text, f"every other heuristic coincides with the strongest {WHERE}")
+    evidence = [
+        difference(frame, a[0], b[0], "ce", rows.beta, seed=rows.seed) for a in strong for b in rest
+    ]
+    return decide(text, evidence, note=coincidence_note(frame, groups))
 
 
 def claim_max_beats_cell_headline(rows: Rows) -> ClaimResult:
@@ -211,7 +283,9 @@ def claim_max_beats_cell_headline(rows: Rows) -> ClaimResult:
     missing = missing_policies(frame, [p for pair in pairs for p in pair], WHERE)
     if missing:
         return not_tested(text, missing)
-    return decide(text, [difference(frame, a, b, "ce", rows.beta) for a, b in pairs])
+    return decide(
+        text, [difference(frame, a, b, "ce", rows.beta, seed=rows.seed) for a, b in pairs]
+    )
 
 
 def claim_only_mcts_cvar(rows: Rows) -> ClaimResult:
@@ -225,29 +299,45 @@ def claim_only_mcts_cvar(rows: Rows) -> ClaimResult:
     if missing:
         return not_tested(text, missing)
     evidence = [
-        difference(frame, a, b, "ce", rows.beta, sign=1 if a.startswith("mcts-cvar") else -1)
+        difference(
+            frame,
+            a,
+            b,
+            "ce",
+            rows.beta,
+            sign=1 if a.startswith("mcts-cvar") else -1,
+            seed=rows.seed,
+        )
         for a, b in MCTS_PAIRS
     ]
     return decide(text, evidence)
 
 
 def claim_heuristics_match_mcts(rows: Rows) -> ClaimResult:
-    """The best closed-form heuristic's CE is at least the best lander-belief MCTS's."""
+    """The best closed-form heuristic (by CE, picked on the tuning grids) does at least as well
+    (non-inferiority, margin MARGIN) as every lander-belief MCTS baseline on CE — hence as the
+    best of them, with no pick among the MCTS on the grids they are tested on.
+    """
     text = (
         "The closed-form heuristics perform comparably to or better than the lander-belief "
-        f"MCTS baselines (best heuristic CE ≥ best MCTS CE, {WHERE})"
+        f"MCTS baselines (best heuristic CE − MCTS CE > −{MARGIN:g} for every MCTS baseline, "
+        f"{WHERE})"
     )
     frame = rows.regime(*HEADLINE)
     mcts = [a for a, _ in MCTS_PAIRS]
     missing = missing_policies(frame, mcts, WHERE)
-    heuristics = [p for p in set(frame["policy"]) if is_heuristic(p)] if not frame.empty else []
+    heuristics = (
+        sorted(p for p in set(frame["policy"]) if is_heuristic(p)) if not frame.empty else []
+    )
     if missing or not heuristics:
         return not_tested(text, missing or f"no closed-form heuristic {WHERE}")
-    stats = per_policy(frame, rows.beta)
-    best_h = max(sorted(heuristics), key=lambda p: stats[p][2])
-    best_m = max(mcts, key=lambda p: stats[p][2])
-    evidence: list[Evidence] = [difference(frame, best_h, best_m, "ce", rows.beta)]
-    return decide(text, evidence, note="best of each by CE")
+    best, note = tuned_pick(rows, heuristics, 2)
+    if not best:
+        return not_tested(text, note)
+    evidence: list[Evidence] = [
+        difference(frame, best, m, "ce", rows.beta, threshold=-MARGIN, seed=rows.seed) for m in mcts
+    ]
+    return decide(text, evidence, note=f"best heuristic {note}")
 
 
 CLAIMS = (

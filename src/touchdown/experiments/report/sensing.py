@@ -105,7 +105,7 @@ def leak_table(rows: Rows) -> pd.DataFrame:
             for n, metric in enumerate(("mean", "P1", "CE")):
                 row[f"{name} {metric}"] = stats[policy][n] if policy in stats else np.nan
         for metric in ("p1", "ce"):
-            e = difference(frame, "decode", best, metric, rows.beta)
+            e = difference(frame, "decode", best, metric, rows.beta, seed=rows.seed)
             tag = "P1" if metric == "p1" else "CE"
             row[f"decode − best {tag}"] = e.contrast.value
             row[f"decode − best {tag} lo"] = e.contrast.lo
@@ -156,6 +156,19 @@ def calibration_table(rows: Rows, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+#: The verdicts that decide a claim; "changes" compares only these.
+DECIDED = ("holds", "does not hold")
+
+
+def changes(designed: str, gaussian: str) -> str:
+    """``yes``/``no`` where both verdicts are decided (holds or does not hold), else ``n/a``
+    (a claim not tested or not resolved on one side cannot be said to change).
+    """
+    if designed not in DECIDED or gaussian not in DECIDED:
+        return "n/a"
+    return "yes" if designed != gaussian else "no"
+
+
 def sensing_product(
     report: Report, rows: Rows, claims: Sequence[Claim], designed: Sequence[ClaimResult]
 ) -> list[ClaimResult]:
@@ -202,15 +215,19 @@ def sensing_product(
                 "claim": d.claim,
                 f"verdict ({DESIGNED})": d.verdict,
                 f"verdict ({GAUSSIAN})": g.verdict,
-                "changes": "yes" if d.verdict != g.verdict else "no",
+                "changes": changes(d.verdict, g.verdict),
                 f"numbers ({GAUSSIAN})": g.numbers,
             }
             for d, g in zip(designed, retested, strict=True)
         ]
     )
+    if table.empty:  # no claim of (f) was tested: nothing to re-test
+        report.add("\n\n".join(parts))
+        return []
     parts.append(
-        f"Every claim of (f) re-tested under `{GAUSSIAN}`:\n\n"
-        + report.table(table, "claims_gaussian")
+        f"Every claim of (f) re-tested under `{GAUSSIAN}` (`changes` compares two decided "
+        "verdicts, holds or does not hold; `n/a` where either side is not tested or not "
+        "resolved):\n\n" + report.table(table, "claims_gaussian")
     )
     report.add("\n\n".join(parts))
     return []

@@ -249,12 +249,12 @@ def test_readme_deployable_block_is_generated_from_the_committed_results(tmp_pat
         deployable_block,
     )
 
-    results = ROOT / "docs" / "results-deployable"
+    results = ROOT / "docs" / "results"  # the paper preset includes product (i)
     block = deployable_block(results)
     assert readme_block(ROOT / "README.md", DEPLOYABLE_START, DEPLOYABLE_END) == block
     assert "(best deployable planner on these grids)" in block and "Deployable bound" in block
-    readme = tmp_path / "README.md"  # the deployable folder rewrites its own block only
-    headline = headline_block(ROOT / "docs" / "results")
+    readme = tmp_path / "README.md"  # one report rewrites the headline and product (i)'s block
+    headline = headline_block(results)
     readme.write_text(f"{headline}\n\n{DEPLOYABLE_START}\n{DEPLOYABLE_END}\n")
     assert update_readme(readme, results)
     assert readme.read_text() == f"{headline}\n\n{block}\n"

@@ -124,25 +124,7 @@ def _paired(
             if policy == base or not len(values):
                 continue
             c = paired_compare(values[:, 0], values[:, 1], beta)
-            records.append(
-                {
-                    "label": label(policy),
-                    "against": label(base),
-                    "n": c.n,
-                    "wins": c.wins,
-                    "ties": c.ties,
-                    "losses": c.losses,
-                    "ce": c.ce,
-                    "ce_lo": c.ce_lo,
-                    "ce_hi": c.ce_hi,
-                    "mean": c.mean,
-                    "mean_lo": c.mean_lo,
-                    "mean_hi": c.mean_hi,
-                    "p1": c.p1,
-                    "p1_lo": c.p1_lo,
-                    "p1_hi": c.p1_hi,
-                }
-            )
+            records.append({"label": label(policy), "against": label(base), **c.to_dict()})
     return pd.DataFrame(records)
 
 

@@ -84,7 +84,7 @@ def deployable_block(results: str | Path) -> str:
     ]
     lines = [
         f"Deployable planners at k = 15, σ_noise = 5 over {int(table['n'].max())} evaluation "
-        "grids, sensor `gaussian` (docs/results-deployable, product (i)):",
+        "grids, sensor `gaussian` (docs/results, product (i)):",
         "",
         "| policy | mean | P1 | CE | ms/decision |",
         "|---|---:|---:|---:|---:|",
@@ -249,8 +249,9 @@ def _replace(text: str, old: str, new: str) -> str:
 
 def update_readme(readme: str | Path, results: str | Path) -> bool:
     """Rewrite the README blocks ``results`` has tables for (the headline of the paper's
-    products and the claims summary beside it; a ``paper-large`` run's own claims block; or
-    product (i)'s deployable block); True if one changed.
+    products, the claims summary beside it and, where the run has product (i), its deployable
+    block; a ``paper-large`` run's own claims block; or a product-(i)-only run's deployable
+    block); True if one changed.
     """
     results = Path(results)
     text = Path(readme).read_text()
@@ -266,6 +267,13 @@ def update_readme(readme: str | Path, results: str | Path) -> bool:
         if CLAIMS_START in text and (results / "tables" / "claims.csv").is_file():
             new_text = _replace(
                 new_text, readme_block(readme, CLAIMS_START, CLAIMS_END), claims_block(results)
+            )
+        if DEPLOYABLE_START in text and (results / "tables" / f"{DEPLOYABLE_TABLE}.csv").is_file():
+            # the paper preset includes product (i): its block comes from the same run
+            new_text = _replace(
+                new_text,
+                readme_block(readme, DEPLOYABLE_START, DEPLOYABLE_END),
+                deployable_block(results),
             )
     if new_text == text:
         return False

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from touchdown.errors import TouchdownError, did_you_mean
+from touchdown.experiments.large import paper_large
 from touchdown.params import Params
 from touchdown.policies import (
     POLICY_SENSORS,
@@ -41,6 +42,7 @@ from touchdown.policies import (
     distinct_policies,
     expand_policies,
 )
+from touchdown.sensor_names import check_sensor_name
 
 PRESETS = ("quick", "paper", "paper-large", "deployable", "learned")
 _STUDY_KEYS = {
@@ -472,8 +474,6 @@ def _products(value: Any, source: str | Path) -> tuple[str, ...]:
 
 def _sensors(value: Any, where: str) -> tuple[str, ...]:
     """The ``sensors`` key: a non-empty list of distinct registered sensor names."""
-    from touchdown.sensor_names import check_sensor_name
-
     if not isinstance(value, list) or not value:
         raise TouchdownError(f"{where}: sensors must be a non-empty list of sensor names")
     for name in value:
@@ -488,8 +488,6 @@ def load_experiment(source: str | Path) -> Experiment:
     file path.
     """
     if str(source) == "paper-large":
-        from touchdown.experiments.large import paper_large
-
         return paper_large(load_experiment("paper"))
     if str(source) in PRESETS:
         text = resources.files("touchdown.presets").joinpath(f"{source}.toml").read_text()

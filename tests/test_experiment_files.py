@@ -266,6 +266,17 @@ def test_include_appends_another_presets_studies_and_paper_large_leaves_them_out
     assert large.included == ()
 
 
+def test_paper_large_asks_for_the_papers_products_only():
+    """Products (i) and (j) stand on studies paper-large leaves out; asked for, the report
+    would compute product (i)'s bound over the sensing study's 20,000 gaussian grids."""
+    from touchdown.experiments.config import load_experiment
+    from touchdown.experiments.report import PAPER_PRODUCTS, product_names
+
+    products = load_experiment("paper-large").products
+    assert products == (*PAPER_PRODUCTS, "studies")
+    assert set(product_names()) - set(products) == {"i", "j"}
+
+
 @pytest.mark.parametrize(
     ("include", "needle"),
     [

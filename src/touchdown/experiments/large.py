@@ -23,6 +23,12 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # config loads this preset: the derivation needs only the two dataclasses
     from touchdown.experiments.config import Experiment, Study
 
+#: The report products ``paper-large`` writes: the paper's (a)–(h) and the per-study section.
+#: Products (i) and (j) stand on the ``deployable`` and ``learned`` studies, which this preset
+#: leaves out; without the list the report would still compute product (i)'s bound, over the
+#: ``sensing`` study's 20,000 gaussian grids (tests/test_large.py holds it equal to the
+#: report's ``PAPER_PRODUCTS``).
+PRODUCTS = ("a", "b", "c", "d", "lambda", "beta", "e", "f", "g", "h", "studies")
 HEURISTIC_GRIDS = 20_000
 MCTS_GRIDS = 1000
 #: Grids per task (and shard) of the large heuristic studies.
@@ -72,7 +78,7 @@ def paper_large(paper: Experiment) -> Experiment:
     return replace(
         paper,
         name="paper-large",
-        products=(),
+        products=PRODUCTS,
         studies=tuple(studies),
         included=(),
         description=(

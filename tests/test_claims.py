@@ -115,6 +115,11 @@ def gap_spec(oracle: dict[tuple[float, float], float], regimes) -> Spec:
     return out
 
 
+def tune_mean(regimes) -> Spec:
+    """Tuning rows of Mean alone in each regime: the gap claims' pick (model §8)."""
+    return {(*r, "mean"): 0.0 for r in regimes}
+
+
 def alpha_spec(picks: dict[float, float]) -> Spec:
     """CVaR α = 0.25 and 0.9 at k = 7 and 15; ``picks[k]`` is the α that leads by 1."""
     return {
@@ -142,6 +147,8 @@ TUNE_MAX_X = {
     (*H, f"entropic-max:explore:lambda-explore={TUNED_LAMBDA_EXPLORE}"): 1.0,
     (*H, "mean"): 0.0,
 }
+#: Tuning rows where Max σ is the best risk-averse heuristic at H and at (4, 2).
+TUNE_GAIN = {**at(H, mean=0, max=1, cell=0), **at((4.0, 2.0), mean=0, max=1, cell=0)}
 SPEED = at(H, mean=0, m_mean=0, m_cvar=0, m_max=0)
 MCTS_OK = at(H, mean_x=1, m_mean=0, cvar_x=1, m_cvar=2, max_x=1, m_max=0)
 K_PAIRS = [(k, s) for s in (0.5, 2.0, 5.0) for k in (0.0, 15.0)]
@@ -172,9 +179,9 @@ CASES: list[tuple[Callable[[Rows], object], Rows, Rows, Rows]] = [
      rows({**at(H, max=1, cell=0), **at((4.0, 2.0), max_x=0, cell_x=1)}),
      rows(at(H, max=1, cell=0))),
     (heatmap.claim_gain_largest_headline,
-     rows({**at(H, mean=0, max=2), **at((4.0, 2.0), mean=0, max=1)}),
-     rows({**at(H, mean=0, max=1), **at((4.0, 2.0), mean=0, max=2)}),
-     rows(at(H, mean=0, max=2))),
+     rows({**at(H, mean=0, max=2), **at((4.0, 2.0), mean=0, max=1)}, tune=TUNE_GAIN),
+     rows({**at(H, mean=0, max=1), **at((4.0, 2.0), mean=0, max=2)}, tune=TUNE_GAIN),
+     rows({**at(H, mean=0, max=2), **at((4.0, 2.0), mean=0, max=1)})),
     (compute.claim_heuristics_faster,
      rows(SPEED, ms={"mean": 0.01, "mcts-mean": 1.0, "mcts-cvar:alpha=0.8": 1.0,
                      "mcts-entropic-max": 1.0}),
@@ -182,18 +189,19 @@ CASES: list[tuple[Callable[[Rows], object], Rows, Rows, Rows]] = [
                      "mcts-entropic-max": 0.05}),
      rows(at(H, mean=0, m_mean=0))),
     (gap.claim_gap_grows_with_k,
-     rows(gap_spec({r: 2.0 if r[0] == 15 else 1.0 for r in K_PAIRS}, K_PAIRS)),
+     rows(gap_spec({r: 2.0 if r[0] == 15 else 1.0 for r in K_PAIRS}, K_PAIRS), tune=tune_mean(K_PAIRS)),
      rows(gap_spec({**{r: 2.0 if r[0] == 15 else 1.0 for r in K_PAIRS}, (0.0, 0.5): 3.0},
-                   K_PAIRS)),
-     rows(gap_spec({}, [r for r in K_PAIRS if r != (0.0, 0.5)]))),
+                   K_PAIRS), tune=tune_mean(K_PAIRS)),
+     rows(gap_spec({}, [r for r in K_PAIRS if r != (0.0, 0.5)]), tune=tune_mean(K_PAIRS))),
     (gap.claim_gap_grows_with_sigma,
-     rows(gap_spec({r: 2.0 if r[1] == 5 else 1.0 for r in S_PAIRS}, S_PAIRS)),
+     rows(gap_spec({r: 2.0 if r[1] == 5 else 1.0 for r in S_PAIRS}, S_PAIRS), tune=tune_mean(S_PAIRS)),
      rows(gap_spec({**{r: 2.0 if r[1] == 5 else 1.0 for r in S_PAIRS}, (4.0, 5.0): 0.5},
-                   S_PAIRS)),
-     rows(gap_spec({}, [r for r in S_PAIRS if r != (4.0, 5.0)]))),
-    (gap.claim_largest_gap_headline, rows(gap_spec({H: 5.0}, GAP_REGIMES)),
-     rows(gap_spec({(4.0, 2.0): 5.0}, GAP_REGIMES)),
-     rows(gap_spec({H: 5.0}, GAP_REGIMES[1:]))),
+                   S_PAIRS), tune=tune_mean(S_PAIRS)),
+     rows(gap_spec({}, S_PAIRS))),
+    (gap.claim_largest_gap_headline,
+     rows(gap_spec({H: 5.0}, GAP_REGIMES), tune=tune_mean(GAP_REGIMES)),
+     rows(gap_spec({(4.0, 2.0): 5.0}, GAP_REGIMES), tune=tune_mean(GAP_REGIMES)),
+     rows(gap_spec({H: 5.0}, GAP_REGIMES), tune=tune_mean(GAP_REGIMES[1:]))),
     (alpha.claim_alpha_regime_dependent,
      rows(alpha_spec({7.0: 0.9, 15.0: 0.25}), tune=alpha_spec({7.0: 0.9, 15.0: 0.25})),
      rows(alpha_spec({7.0: 0.25, 15.0: 0.25}), tune=alpha_spec({7.0: 0.25, 15.0: 0.25})),
@@ -459,6 +467,26 @@ def test_picks_are_made_on_tuning_grids_and_tested_on_evaluation_grids() -> None
     tune = alpha_spec({7.0: 0.9, 15.0: 0.25})
     result = alpha.claim_alpha_regime_dependent(rows(at(H, mean=0), tune=tune))
     assert result.verdict.startswith("not tested: no evaluation rows of the tuning picks")
+
+
+def test_heatmap_and_gap_claims_pick_each_regime_on_its_tuning_grids() -> None:
+    """The evaluation grids make Max σ the best risk-averse heuristic at (15, 5), with the
+    largest gain; the tuning grids pick C-wise σ there, whose gain is smaller, so the claim
+    tested as worded does not hold. The gap claims likewise measure from the tuning pick."""
+    evals = {**at(H, mean=0, max=3, cell=0.5), **at((4.0, 2.0), mean=0, max=1, cell=0)}
+    tune = {**at(H, mean=0, max=0, cell=1), **at((4.0, 2.0), mean=0, max=1, cell=0)}
+    result = heatmap.claim_gain_largest_headline(rows(evals, tune=tune))
+    assert result.verdict == "does not hold", result
+    assert "picked by CE on its tuning grids" in result.numbers
+    assert heatmap.claim_gain_largest_headline(rows(evals, tune=TUNE_GAIN)).verdict == "holds"
+    # gap: Mean is best on the evaluation grids of every regime (equal gaps: not resolved),
+    # but the tuning grids pick Max σ (1 below Mean on evaluation) at H, which makes the P1 gap
+    # there the largest
+    spec = {**gap_spec({}, GAP_REGIMES), **at(H, max=-1.0)}
+    tune_h = {**tune_mean(GAP_REGIMES), (*H, "entropic-max"): 1.0}
+    assert gap.claim_largest_gap_headline(rows(spec, tune=tune_h)).verdict == "holds"
+    equal = gap.claim_largest_gap_headline(rows(spec, tune=tune_mean(GAP_REGIMES)))
+    assert equal.verdict.startswith("not resolved"), equal
 
 
 @pytest.mark.parametrize("gap,verdict", [(-0.5, "holds"), (-1.5, "does not hold")])

@@ -26,10 +26,13 @@ from touchdown.experiments.report.claims import (
     decide,
     not_tested,
 )
+from touchdown.experiments.report.picks import tuned_pick
 
 #: Reference policy → its column name in the gap table.
 REFERENCES = (("mcts-oracle", "Oracle"), ("mcts-blackbox", "Blackbox"), ("oracle-exact", "Exact"))
 _METRICS = ("mean", "P1", "CE")
+#: What a gap claim's note says about the policy each gap is measured from.
+PICK_NOTE = "each regime's best lander policy picked by CE on its tuning grids"
 
 
 def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
@@ -44,34 +47,54 @@ def gap_regimes(evals: pd.DataFrame) -> list[tuple[float, float]]:
     return regimes(evals[evals["policy"] == "oracle-exact"])
 
 
-def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
-    """The non-reference policy with the highest CE in ``frame`` (model §8 (c)): any policy
-    of the lander — heuristic or MCTS on its own belief — but no high-information reference
-    and no diagnostic such as ``decode``, among the policies run on every grid of ``frame``.
+def lander_candidates(frame: pd.DataFrame) -> list[str]:
+    """The policies of ``frame`` a gap is measured from (model §8 (c)): any policy of the
+    lander — heuristic or MCTS on its own belief — but no high-information reference and no
+    diagnostic such as ``decode``, among the policies run on every grid of ``frame``.
     """
     # only policies run on every grid of the regime: a CE over a subsample (a study run on
     # fewer grids) is not comparable with the others'
     grids = frame.groupby("policy")["grid"].nunique()
-    full = set(grids[grids == grids.max()].index)
-    stats = per_policy(frame[frame["policy"].isin(full)], beta)
-    candidates = {
-        p: m for p, m in stats.items() if not is_reference(p) and not p.startswith("decode")
-    }
+    full = grids[grids == grids.max()].index
+    return [p for p in full if not is_reference(p) and not p.startswith("decode")]
+
+
+def best_candidate(frame: pd.DataFrame, beta: float) -> str | None:
+    """The lander candidate with the highest CE in ``frame`` (the grids it is then measured
+    on: the gap table's fallback where a regime has no tuning rows).
+    """
+    candidates = lander_candidates(frame)
     if not candidates:
         return None
-    return max(candidates, key=lambda p: candidates[p][2])
+    stats = per_policy(frame[frame["policy"].isin(candidates)], beta)
+    return max(candidates, key=lambda p: stats[p][2])
 
 
-def gap_rows(evals: pd.DataFrame, beta: float) -> pd.DataFrame:
-    """(c) per regime: the best non-reference policy by CE and its gaps to the references."""
+def gap_pick(rows: Rows, k: float, sigma: float) -> str:
+    """The lander candidate of regime (k, σ) with the best CE on that regime's tuning grids
+    (model §8: picked there, measured on the evaluation grids); "" without tuning rows of any.
+    """
+    candidates = lander_candidates(regime(rows.evals, k, sigma))
+    return tuned_pick(rows, candidates, 2, (k, sigma))[0] if candidates else ""
+
+
+def gap_rows(rows: Rows) -> pd.DataFrame:
+    """(c) per regime: the best lander policy by CE (picked on the regime's tuning grids, or on
+    its evaluation grids where it has none, as ``picked_on`` says) and its gaps to the
+    references.
+    """
     out = []
-    for k, sigma in gap_regimes(evals):
-        frame = regime(evals, k, sigma)
-        best = best_candidate(frame, beta)
-        if best is None:
+    for k, sigma in gap_regimes(rows.evals):
+        frame = regime(rows.evals, k, sigma)
+        best, where = gap_pick(rows, k, sigma), "tuning"
+        if not best:
+            best, where = best_candidate(frame, rows.beta) or "", "evaluation"
+        if not best:
             continue
-        stats = per_policy(frame, beta)
-        row: dict[str, object] = {"k": k, "sigma_noise": sigma, "best_by_CE": label(best)}
+        stats = per_policy(frame, rows.beta)
+        row: dict[str, object] = {
+            "k": k, "sigma_noise": sigma, "best_by_CE": label(best), "picked_on": where,
+        }  # fmt: skip
         for ref, name in REFERENCES:
             for n, metric in enumerate(_METRICS):
                 row[f"{name} {metric}"] = (
@@ -83,7 +106,7 @@ def gap_rows(evals: pd.DataFrame, beta: float) -> pd.DataFrame:
 
 def gap_product(report: Report, rows: Rows) -> list[ClaimResult]:
     """(c) The gap table and the paper's gap table beside it."""
-    table = gap_rows(rows.evals, rows.beta)
+    table = gap_rows(rows)
     heading = f"## (c) Gap to high-information references (sensor `{rows.sensor}`)"
     if table.empty:
         report.add(f"{heading}\n\nMissing: no regime with a reference policy and a candidate.")
@@ -91,8 +114,10 @@ def gap_product(report: Report, rows: Rows) -> list[ClaimResult]:
     text = (
         f"{heading}\n\n"
         "Per regime, the non-reference policy (a heuristic or an MCTS on the lander's own "
-        "belief, run on every grid of the regime) with the highest CE and (reference − best) for "
-        "mean, P1 and CE; smaller is closer. `Exact` is `oracle-exact`, the true upper bound. "
+        "belief, run on every grid of the regime) with the highest CE — picked on the regime's "
+        "tuning grids (base seed 1) where it has them (`picked_on`), else on the evaluation "
+        "grids — and (reference − best) on the evaluation grids for mean, P1 and CE; smaller "
+        "is closer. `Exact` is `oracle-exact`, the true upper bound. "
         "NaN means that reference was not run in that regime.\n\n" + report.table(table, "gap")
     )
     versus = paper_versus(table)
@@ -135,8 +160,8 @@ def _gap_terms(
     frame = regime(rows.evals, k, sigma)
     if frame.empty or ref not in set(frame["policy"]):
         return None
-    best = best_candidate(frame, rows.beta)
-    if best is None:
+    best = gap_pick(rows, k, sigma)
+    if not best:
         return None
     return [(weight, k, sigma, ref), (-weight, k, sigma, best)]
 
@@ -170,7 +195,10 @@ def _growth(rows: Rows, pairs: list[tuple[tuple[float, float], tuple[float, floa
 
 def _missing(text: str, missing: list[str]) -> ClaimResult:
     where = ", ".join(m.removeprefix("(k, σ) = ") for m in dict.fromkeys(missing))
-    return not_tested(text, f"no rows of mcts-oracle with a candidate at (k, σ) = {where}")
+    return not_tested(
+        text,
+        f"no rows of mcts-oracle with a candidate picked on tuning grids at (k, σ) = {where}",
+    )
 
 
 def claim_gap_grows_with_k(rows: Rows) -> ClaimResult:
@@ -180,7 +208,7 @@ def claim_gap_grows_with_k(rows: Rows) -> ClaimResult:
     evidence, missing = _growth(rows, pairs, "ce")
     if missing:
         return _missing(text, missing)
-    return decide(text, evidence)
+    return decide(text, evidence, note=PICK_NOTE)
 
 
 def claim_gap_grows_with_sigma(rows: Rows) -> ClaimResult:
@@ -190,7 +218,7 @@ def claim_gap_grows_with_sigma(rows: Rows) -> ClaimResult:
     evidence, missing = _growth(rows, pairs, "ce")
     if missing:
         return _missing(text, missing)
-    return decide(text, evidence)
+    return decide(text, evidence, note=PICK_NOTE)
 
 
 def claim_largest_gap_headline(rows: Rows) -> ClaimResult:
@@ -200,7 +228,7 @@ def claim_largest_gap_headline(rows: Rows) -> ClaimResult:
     evidence, missing = _growth(rows, [(r, HEADLINE) for r in others], "p1")
     if missing:
         return _missing(text, missing)
-    return decide(text, evidence)
+    return decide(text, evidence, note=PICK_NOTE)
 
 
 CLAIMS = (claim_gap_grows_with_k, claim_gap_grows_with_sigma, claim_largest_gap_headline)

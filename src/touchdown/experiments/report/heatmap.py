@@ -28,6 +28,7 @@ from touchdown.experiments.report.claims import (
     not_tested,
     piece_states,
 )
+from touchdown.experiments.report.picks import tuned_pick
 from touchdown.metrics import METRICS, hazard_threshold
 from touchdown.policies import PolicySpec
 
@@ -243,22 +244,28 @@ def claim_gain_largest_headline(rows: Rows) -> ClaimResult:
         f"large (the CE gain of the best risk-averse heuristic over Mean is largest at "
         f"{regime_text(*HEADLINE)})"
     )
-    grid = regime_grid(rows.evals, rows.beta)
-    risk = [p for p in PAPER_HEURISTICS if p not in MEAN_POLICIES]
-    if grid.empty:
+    if rows.evals.empty:
         return not_tested(text, "no evaluation rows")
+    risk = [p for p in PAPER_HEURISTICS if p not in MEAN_POLICIES]
+    # the best risk-averse heuristic of each regime is picked on that regime's tuning grids
+    # and tested on its evaluation grids (model §8)
     best: dict[tuple[float, float], str] = {}
-    for (k, sigma), group in grid.groupby(["k", "sigma_noise"]):
-        candidates = group[group["policy"].isin(risk)]
-        if "mean" in set(group["policy"]) and not candidates.empty:
-            best[(float(k), float(sigma))] = str(
-                candidates.loc[candidates["CE"].idxmax(), "policy"]
-            )
+    unpicked: list[str] = []
+    for k, sigma in regimes(rows.evals):
+        present = set(regime(rows.evals, k, sigma)["policy"])
+        candidates = [p for p in risk if p in present]
+        if "mean" not in present or not candidates:
+            continue
+        pick, _ = tuned_pick(rows, candidates, 2, (k, sigma))
+        if pick:
+            best[(k, sigma)] = pick
+        else:
+            unpicked.append(regime_text(k, sigma))
     if HEADLINE not in best or len(best) < 2:
         return not_tested(
             text,
-            f"needs Mean and a risk-averse heuristic at {regime_text(*HEADLINE)} and in "
-            "another regime",
+            f"needs Mean and a risk-averse heuristic with tuning rows at "
+            f"{regime_text(*HEADLINE)} and in another regime",
         )
     evidence = []
     for other, policy in best.items():
@@ -280,7 +287,10 @@ def claim_gain_largest_headline(rows: Rows) -> ClaimResult:
         )
         if item is not None:
             evidence.append(item)
-    return decide(text, evidence)
+    note = "the best risk-averse heuristic of each regime picked by CE on its tuning grids"
+    if unpicked:
+        note += f"; left out, without tuning rows: {', '.join(unpicked)}"
+    return decide(text, evidence, note=note)
 
 
 CLAIMS = (claim_max_beats_cell_everywhere, claim_gain_largest_headline)

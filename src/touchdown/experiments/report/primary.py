@@ -5,9 +5,7 @@
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
 
-import numpy as np
 import pandas as pd
 
 from touchdown.experiments.report.alpha import alpha_table
@@ -17,19 +15,14 @@ from touchdown.experiments.report.base import (
     PAPER_HEURISTICS,
     Report,
     Rows,
-    aligned,
     is_heuristic,
-    label,
-    metrics,
     ordered,
     regime_text,
-    seeds_text,
 )
 from touchdown.experiments.report.claims import (
     MARGIN,
     ClaimResult,
     Evidence,
-    as_evaluated,
     coincidence_note,
     coinciding,
     decide,
@@ -37,9 +30,9 @@ from touchdown.experiments.report.claims import (
     missing_policies,
     not_tested,
 )
+from touchdown.experiments.report.picks import tuned_pick
 from touchdown.files import atomic_write
 from touchdown.metrics import summary_columns
-from touchdown.params import Params
 from touchdown.plots import primary_figure
 from touchdown.policies import PolicySpec
 from touchdown.sweep import summary_table
@@ -148,39 +141,6 @@ def claim_risk_averse_beat_mean(rows: Rows) -> ClaimResult:
         for m in ("p1", "ce")
     ]
     return decide(text, evidence, note=coincidence_note(frame, groups))
-
-
-def _problem(rows: Rows) -> Params:
-    """The experiment's problem parameters (the model's defaults where the manifest has none)."""
-    raw = dict(rows.manifest.get("params", {}))
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])
-    return Params(**raw)
-
-
-def tuned_pick(rows: Rows, candidates: Sequence[str], stat: int) -> tuple[str, str]:
-    """The candidate (an evaluated policy key) with the best summary ``stat`` (0 mean, 1 P1,
-    2 CE) on the tuning grids of the headline regime — where the tuning sweeps ran it under
-    any equivalent key — over the tuning grids every candidate with tuning rows ran; and a
-    note saying so. ("", what is missing) without tuning rows of any candidate. The pick is
-    then tested on the evaluation grids, never on the grids it was picked on (model §8).
-    """
-    tuning = rows.regime(*HEADLINE, tuning=True)
-    if tuning.empty:
-        return "", f"no tuning rows {WHERE} to pick from"
-    mapped = as_evaluated(tuning, candidates, _problem(rows))
-    have = [c for c in candidates if c in set(mapped["policy"])]
-    values = aligned(mapped, have) if have else np.empty((0, 0))
-    if len(values) == 0:
-        return "", f"no tuning rows of {', '.join(candidates)} {WHERE} to pick from"
-    scores = [metrics(values[:, j], rows.beta)[stat] for j in range(len(have))]
-    best = have[int(np.argmax(scores))]
-    name = ("mean", "P1", "CE")[stat]
-    note = (
-        f"picked by {name} on {len(values)} tuning grids ({seeds_text(mapped)}) among "
-        f"{', '.join(label(c) for c in have)}: {label(best)}; tested on the evaluation grids"
-    )
-    return best, note
 
 
 def _risk_averse(present: set[str]) -> list[str]:

@@ -65,25 +65,47 @@ def test_compiled_equals_reference_with_a_several_cell_look() -> None:
 def test_pruning_changes_nothing_and_its_bound_holds() -> None:
     params = SMALL.with_(rows=7, cols=7, z0=6, z_upd=6, sigma_noise=4)
     terrains = [td.make_terrain(params, seed=1, grid=g) for g in range(6)]
-    for keep in (1, 2):
-        pruned = B.bound_values(terrains, params, keep=keep)
-        full = B.bound_values(terrains, params, keep=keep, prune=False)
+    for keep in (1, 2, 3):  # 3: the 5-cell look at z = 3 (θ = π/8)
+        pruned = B.bound_values(terrains, params, keep=keep, multi_nodes=2)
+        full = B.bound_values(terrains, params, keep=keep, prune=False, multi_nodes=2)
         np.testing.assert_allclose(pruned, full, rtol=0, atol=1e-12)
-    for objective in ("entropic", "mean"):
-        problem = B.bound_problem(params, 2, objective=objective)
-        spread = math.sqrt(problem.var_relaxed - problem.var_final)
-        risk = problem.risk * problem.var_final
+    small = params.with_(rows=4, cols=4, z0=4, z_upd=4)  # the plain twin at L = 3 is slow
+    for keep, objective in ((2, "entropic"), (2, "mean"), (3, "entropic")):
+        if keep == 3:
+            params, terrains = small, [td.make_terrain(small, seed=1, grid=0)]
+        problem = B.bound_problem(params, keep, objective=objective, multi_nodes=2)
+        risk, spread = B.landing_classes(problem)
         for terrain in terrains[:2]:
             mu = B.relaxed_mean(terrain, problem)
             start = params.start_cell
             for (i, j), value in reference_cells(mu, problem.var_relaxed, problem).items():
                 value += params.c_move * (abs(i - start[0]) + abs(j - start[1]))  # J(s)
                 cell = i * params.cols + j
-                args = (cell, mu.ravel(), params.rows, params.cols, 2, params.c_move)
+                args = (cell, mu.ravel(), params.rows, params.cols, keep, params.c_move)
                 assert B._upper(*args, risk, spread) >= value - 1e-9
                 if objective == "entropic":
                     tight = B._upper_entropic(*args, params.beta, risk, spread, 96)
                     assert tight >= value - 1e-9
+
+
+def test_landing_classes_reveal_only_the_looks_that_can_reach_a_cell() -> None:
+    """At θ = π/8 with L = 3 the look at z = 3 sees the plus of cells within 1 of s, those at
+    z = 2 and 1 one cell within 1 and 2 of s: a cell at distance 0 or 1 can get all three
+    looks, at 2 only the one at z = 1, at 3 none (known exactly: spread 0)."""
+    params = td.Params(sensor="gaussian", k=15.0, sigma_noise=5.0)
+    problem = B.bound_problem(params, 3)
+    risk, spread = B.landing_classes(problem)
+    v = problem.variance
+    var2 = 1.0 / (1.0 / problem.var_relaxed + 1.0 / v[1])
+    want_var = [problem.var_final, problem.var_final, var2, problem.var_relaxed]
+    np.testing.assert_allclose(risk, [problem.risk * x for x in want_var], rtol=1e-12)
+    np.testing.assert_allclose(
+        spread, [math.sqrt(problem.var_relaxed - x) for x in want_var], rtol=1e-12, atol=1e-12
+    )
+    assert spread[3] == 0.0 and problem.var_final < var2 < problem.var_relaxed
+    # the mean objective: no risk, the same spreads
+    mean = B.landing_classes(B.bound_problem(params, 3, objective="mean"))
+    assert np.all(mean[0] == 0.0) and np.allclose(mean[1], spread)
 
 
 # --- exact Bayes-optimal value by brute force ------------------------------------------------

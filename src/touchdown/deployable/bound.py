@@ -173,6 +173,39 @@ def bound_problem(
     return BoundProblem(params, keep, objective, variance, var_relaxed, var_final, x, w, xm, wm)
 
 
+def landing_classes(problem: BoundProblem) -> tuple[Array, Array]:
+    """``(risk_d, spread_d)`` for d = 0 … L, the pruning bound's per-distance terms.
+
+    Standing on s at altitude L before its look, the lander's look at altitude z is taken
+    from a cell within L1 distance L − z of s, and its footprint reaches at most m(z) (the
+    largest |di| + |dj| of F(·, z)) further; so a cell at distance d from s can be seen only
+    by the looks with d ≤ L − z + m(z). Revealing exactly those looks of every such cell is
+    still a relaxation, under which a cell at distance d lands with the variance
+    var_d = 1/(1/σ_R² + Σ 1/s(z)²) over them: risk_d = (β/2)·var_d (0 under the mean) and
+    spread_d = √(σ_R² − var_d), the sd of its revealed posterior mean about μ_R. A cell no
+    low look can reach (d = L at θ = π/8, L = 2 or 3) is then known exactly: spread 0.
+    """
+    params, keep = problem.params, problem.keep
+    cap = max(params.rows, params.cols) - 1
+    ptr, di, dj = footprint_offsets(max(keep, 0), params.theta, cap)
+    reach = [
+        int(np.max(np.abs(di[ptr[z] : ptr[z + 1]]) + np.abs(dj[ptr[z] : ptr[z + 1]])))
+        for z in range(keep + 1)
+    ]
+    risk = np.empty(keep + 1)
+    spread = np.empty(keep + 1)
+    for d in range(keep + 1):
+        precision = 1.0 / problem.var_relaxed if problem.var_relaxed > 0 else math.inf
+        for z in range(1, keep + 1):
+            v = problem.variance[z]
+            if d <= keep - z + reach[z] and math.isfinite(v):
+                precision = math.inf if v <= 0 else precision + 1.0 / v
+        var_d = 0.0 if math.isinf(precision) else 1.0 / precision
+        risk[d] = problem.risk * var_d
+        spread[d] = math.sqrt(max(problem.var_relaxed - var_d, 0.0))
+    return risk, spread
+
+
 def relaxed_mean(terrain: Terrain, problem: BoundProblem) -> Array:
     """μ_R, ``[rows, cols]``: the posterior mean of every cell given the outcomes of every
     look at z ≥ L + 1, from the world's truth and observation noise (§10, §12).
@@ -248,11 +281,13 @@ def _solve(mus: Array, problem: BoundProblem, prune: bool) -> Array:
     variance = np.ascontiguousarray(problem.variance[: keep + 1])
     # the last look in closed form when it sees the lander's cell alone (§3: r(1) < 1)
     closed = keep >= 1 and int(ptr[2] - ptr[1]) == 1
+    risk_d, spread_d = landing_classes(problem)
     return np.asarray(
         _world_values(
             np.ascontiguousarray(mus),
             problem.var_relaxed,
-            problem.var_final,
+            risk_d,
+            spread_d,
             params.rows,
             params.cols,
             i0,
@@ -530,35 +565,42 @@ def _phi_tail(u):  # type: ignore[no-untyped-def]
 
 
 @_njit_plain
-def _upper(cell, mu, rows, cols, keep, c_move, risk, spread):  # type: ignore[no-untyped-def]
-    """A provable upper bound on J(cell) (module docstring): reveal every look at z ≤ L of
-    every cell too, so the lander lands on the best X(c) = μ_all(c) − (β/2)·σ_fin² −
-    c_move·d(cell, c) over d ≤ L, μ_all(c) ~ N(μ_R(c), ``spread``²); then CE ≤ E[max X] ≤
-    min over t of t + Σ E[(X − t)⁺].
+def _upper(cell, mu, rows, cols, keep, c_move, risk_d, spread_d):  # type: ignore[no-untyped-def]
+    """A provable upper bound on J(cell) (module docstring): reveal every look at z ≤ L that
+    can see a cell within L of ``cell`` (:func:`landing_classes`), so the lander lands on the
+    best X(c) = μ_rev(c) − risk_d − c_move·d over d = d(cell, c) ≤ L, with μ_rev(c) ~
+    N(μ_R(c), spread_d²); then CE ≤ E[max X] ≤ min over t of t + Σ E[(X − t)⁺].
     """
     ci = cell // cols
     cj = cell - ci * cols
     top = -np.inf
+    wide = 0.0
     for i in range(max(ci - keep, 0), min(ci + keep + 1, rows)):
         for j in range(max(cj - keep, 0), min(cj + keep + 1, cols)):
             d = abs(i - ci) + abs(j - cj)
             if d <= keep:
-                x = mu[i * cols + j] - c_move * d
+                x = mu[i * cols + j] - c_move * d - risk_d[d]
                 if x > top:
                     top = x
-    if spread <= 0.0 or keep == 0:
-        return top - risk
-    lo = top - 4.0 * spread
-    hi = top + 6.0 * spread
-    for _ in range(30):  # bisect f'(t) = 1 − Σ P(X > t) = 0 (any t is a valid bound)
+                if spread_d[d] > wide:
+                    wide = spread_d[d]
+    if wide <= 0.0:
+        return top
+    lo = top - 4.0 * wide
+    hi = top + 6.0 * wide
+    for _ in range(40):  # bisect f'(t) = 1 − Σ P(X > t) = 0 (any t is a valid bound)
         t = 0.5 * (lo + hi)
         mass = 0.0
         for i in range(max(ci - keep, 0), min(ci + keep + 1, rows)):
             for j in range(max(cj - keep, 0), min(cj + keep + 1, cols)):
                 d = abs(i - ci) + abs(j - cj)
                 if d <= keep:
-                    u = (mu[i * cols + j] - c_move * d - t) / spread
-                    mass += 0.5 * math.erfc(-u / math.sqrt(2.0))
+                    m = mu[i * cols + j] - c_move * d - risk_d[d]
+                    if spread_d[d] > 0.0:
+                        u = (m - t) / spread_d[d]
+                        mass += 0.5 * math.erfc(-u / math.sqrt(2.0))
+                    elif m > t:
+                        mass += 1.0
         if mass > 1.0:
             lo = t
         else:
@@ -569,17 +611,22 @@ def _upper(cell, mu, rows, cols, keep, c_move, risk, spread):  # type: ignore[no
         for j in range(max(cj - keep, 0), min(cj + keep + 1, cols)):
             d = abs(i - ci) + abs(j - cj)
             if d <= keep:
-                total += spread * _phi_tail((mu[i * cols + j] - c_move * d - t) / spread)
-    return total - risk
+                m = mu[i * cols + j] - c_move * d - risk_d[d]
+                if spread_d[d] > 0.0:
+                    total += spread_d[d] * _phi_tail((m - t) / spread_d[d])
+                elif m > t:
+                    total += m - t
+    return total
 
 
 @_njit_plain
 def _upper_entropic(  # type: ignore[no-untyped-def]
-    cell, mu, rows, cols, keep, c_move, beta, risk, spread, points
+    cell, mu, rows, cols, keep, c_move, beta, risk_d, spread_d, points
 ):
     """The tighter bound of :func:`_upper` under the entropic objective (no CE ≤ E step).
 
-    The CE itself of M = max_c X(c), from F(x) = P(M ≤ x) = Π_c Φ((x − E X(c))/spread):
+    The CE itself of M = max_c X(c), from F(x) = P(M ≤ x) = Π_c Φ((x − E X(c))/spread_d)
+    (a step at E X(c) where spread_d = 0):
 
         E[e^(−βM)] = ∫ β·e^(−βx)·F(x) dx
                    ≥ Σ_k F(x_k)·(e^(−βx_k) − e^(−βx_{k+1})) + F(x_K)·e^(−βx_K)
@@ -589,15 +636,20 @@ def _upper_entropic(  # type: ignore[no-untyped-def]
     ci = cell // cols
     cj = cell - ci * cols
     top = -np.inf
+    wide = 0.0
     for i in range(max(ci - keep, 0), min(ci + keep + 1, rows)):
         for j in range(max(cj - keep, 0), min(cj + keep + 1, cols)):
             d = abs(i - ci) + abs(j - cj)
             if d <= keep:
-                x = mu[i * cols + j] - c_move * d
+                x = mu[i * cols + j] - c_move * d - risk_d[d]
                 if x > top:
                     top = x
-    lo = top - 5.0 * spread
-    step = 8.0 * spread / points
+                if spread_d[d] > wide:
+                    wide = spread_d[d]
+    if wide <= 0.0:
+        return top
+    lo = top - 5.0 * wide
+    step = 8.0 * wide / points
     root2 = math.sqrt(2.0)
     total = 0.0
     for k in range(points + 1):
@@ -607,21 +659,30 @@ def _upper_entropic(  # type: ignore[no-untyped-def]
             for j in range(max(cj - keep, 0), min(cj + keep + 1, cols)):
                 d = abs(i - ci) + abs(j - cj)
                 if d <= keep:
-                    u = (x - mu[i * cols + j] + c_move * d) / spread
-                    log_f += math.log(max(0.5 * math.erfc(-u / root2), 1e-300))
+                    m = mu[i * cols + j] - c_move * d - risk_d[d]
+                    if spread_d[d] > 0.0:
+                        u = (x - m) / spread_d[d]
+                        log_f += math.log(max(0.5 * math.erfc(-u / root2), 1e-300))
+                    elif x < m:
+                        log_f = -np.inf
+        if log_f == -np.inf:
+            continue
         tail = math.exp(-beta * k * step)
         if k < points:
             total += math.exp(log_f) * (tail - math.exp(-beta * (k + 1) * step))
         else:
             total += math.exp(log_f) * tail
-    return lo - math.log(total) / beta - risk
+    if total <= 0.0:
+        return np.inf
+    return lo - math.log(total) / beta
 
 
 @njit(cache=True)
 def _world_values(  # type: ignore[no-untyped-def]
     mus,
     var_relaxed,
-    var_final,
+    risk_d,
+    spread_d,
     rows,
     cols,
     i0,
@@ -675,31 +736,37 @@ def _world_values(  # type: ignore[no-untyped-def]
             dist[n_c] = d
             n_c += 1
     ub = np.empty(n_c)
-    spread = math.sqrt(max(var_relaxed - var_final, 0.0))
-    # terminal risk of the pruning bound: the least variance a landed cell can have
-    risk_final = risk * var_final
+    spread = 0.0
+    for d in range(keep + 1):
+        spread = max(spread, spread_d[d])
     for w in range(n_worlds):
         mu = mus[w]
         for k in range(n_c):
             if prune:
                 ub[k] = (
-                    _upper(cand[k], mu, rows, cols, keep, c_move, risk_final, spread)
+                    _upper(cand[k], mu, rows, cols, keep, c_move, risk_d, spread_d)
                     - c_move * dist[k]
                 )
             else:
                 ub[k] = 0.0
+        if prune and entropic and keep > 0 and spread > 0.0:
+            # the CE bound is tighter than the mean one but costs more: order by it only the
+            # cells the mean bound leaves within reach of the best of them
+            floor = -np.inf
+            for k in range(n_c):
+                floor = max(floor, ub[k] - 2.0 * spread)
+            for k in range(n_c):
+                if ub[k] > floor:
+                    tight = _upper_entropic(
+                        cand[k], mu, rows, cols, keep, c_move, beta, risk_d, spread_d, 96
+                    ) - c_move * dist[k]  # fmt: skip
+                    ub[k] = min(ub[k], tight)
         order = np.argsort(-ub, kind="mergesort")
         best = -np.inf
         for r in range(n_c):
             k = order[r]
             if prune and ub[k] <= best:
                 break
-            if prune and entropic and keep > 0 and spread > 0.0:
-                tight = _upper_entropic(
-                    cand[k], mu, rows, cols, keep, c_move, beta, risk_final, spread, 96
-                )
-                if tight - c_move * dist[k] <= best:
-                    continue
             j = _value(
                 keep, cand[k], mu, var_relaxed, rows, cols, c_move, risk, entropic, beta,
                 variance, ptr, di, dj, closed, x1, w1, xm, wm, ov_cell, ov_mu, ov_var,

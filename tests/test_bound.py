@@ -292,3 +292,27 @@ def test_bound_is_above_a_heuristic_policy() -> None:
         assert certainty_equivalent(values, beta) > certainty_equivalent(landed, beta)
     means = B.bound_values(worlds, params, keep=2, objective="mean")
     assert means.mean() > landed.mean()
+
+
+def test_cached_bound_values_are_the_bound_and_are_read_back(tmp_path, monkeypatch) -> None:
+    from touchdown.deployable import bound_cache
+
+    params = SMALL.with_(rows=7, cols=7, z0=6, z_upd=6, sigma_noise=4)
+    monkeypatch.setattr(bound_cache, "CHUNK", 3)
+    grids = [0, 1, 2, 3, 4, 7, 9]
+    want = B.bound_values([td.make_terrain(params, 2, g) for g in grids], params, keep=2)
+    got = bound_cache.cached_bound_values(tmp_path, params, 2, grids, keep=2, workers=1)
+    np.testing.assert_array_equal(got, want)
+    files = sorted(tmp_path.glob("*.npy"))
+    assert len(files) == 3  # chunks of 3, 3 and 1 worlds
+    # an interrupted run: one chunk lost; only that one is computed again
+    files[0].unlink()
+    calls = []
+    real = bound_cache._chunk_values
+    monkeypatch.setattr(bound_cache, "_chunk_values", lambda *a: calls.append(a[2]) or real(*a))
+    again = bound_cache.cached_bound_values(tmp_path, params, 2, grids, keep=2, workers=1)
+    np.testing.assert_array_equal(again, want)
+    assert len(calls) == 1
+    # other settings are other files, never the stored ones
+    other = bound_cache.cached_bound_values(tmp_path, params, 2, grids, keep=1, workers=1)
+    assert len(list(tmp_path.glob("*.npy"))) == 6 and not np.array_equal(other, want)

@@ -26,7 +26,7 @@ def test_report_of_a_deployable_study_has_product_i_only(tmp_path):
     from touchdown.experiments.report import write_report
     from touchdown.experiments.runner import run_experiment
 
-    common = {"grids": 6, "block": 6, "k": [15], "sigma_noise": [3.0]}
+    common = {"grids": 6, "block": 6, "k": [15], "sigma_noise": [3.0, 5.0]}
     exp = parse_experiment(
         {
             "name": "dep",
@@ -62,6 +62,16 @@ def test_report_of_a_deployable_study_has_product_i_only(tmp_path):
     assert np.isnan(bound["mean"].item())  # it bounds the CE, not the mean
     assert bound["ce"].item() <= oracle["ce"].item() + 1e-9  # the relaxation reads less
     assert (tmp_path / "tables" / "deployable_smooth_gaussian_15p0_3p0_base.csv").is_file()
+    assert "deployable-bound:keep=3" not in set(table["policy"])  # L = 3 at (15, 5) only
+    at_headline = pd.read_csv(tmp_path / "tables" / "deployable_smooth_gaussian_15p0_5p0.csv")
+    both = at_headline.set_index("policy").loc[["deployable-bound", "deployable-bound:keep=3"]]
+    assert list(both["label"]) == ["Deployable bound (L = 2)", "Deployable bound (L = 3)"]
+    assert (both["n"] == 6).all() and both["ce"].notna().all()
+    # the bound's values are cached in OUT: a second report reads them, computing nothing
+    cached = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache" / "bound").glob("*.npy")}
+    assert len(cached) == 3  # L = 2 at σ = 3 and 5, L = 3 at σ = 5: one chunk each
+    write_report(tmp_path)
+    assert {p: p.stat().st_mtime_ns for p in cached} == cached
 
 
 def test_unknown_product_is_one_line(tmp_path):

@@ -15,6 +15,7 @@ planner (no claim rests on the best of several intervals).
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -41,7 +42,12 @@ _KEYS = ["terrain", "sensor", "k", "sigma_noise"]
 
 
 def _name(policy: str) -> str:
-    return policy if policy == BOUND else PolicySpec.parse(policy).name
+    return policy if is_bound(policy) else PolicySpec.parse(policy).name
+
+
+def is_bound(policy: object) -> bool:
+    """Whether a policy column holds a bound's values (:data:`BOUNDS`), not a policy's."""
+    return policy in BOUNDS
 
 
 def _params(manifest: dict[str, Any]) -> Params:
@@ -92,10 +98,18 @@ def best_heuristic(tuning: pd.DataFrame, beta: float) -> str | None:
 
 
 def bound_column(
-    group: pd.DataFrame, key: tuple[str, str, float, float | None], params: Params
+    group: pd.DataFrame,
+    key: tuple[str, str, float, float | None],
+    params: Params,
+    keep: int | None = None,
+    cache: Path | None = None,
 ) -> pd.DataFrame:
-    """The bound's value per world of ``group`` (policy column ``deployable-bound``)."""
+    """The bound's value per world of ``group`` (policy column :data:`BOUND`, or
+    :data:`BOUND3` for ``keep=3``); default-terrain values are cached in ``cache``
+    (:mod:`touchdown.deployable.bound_cache`).
+    """
     from touchdown.deployable.bound import bound_values
+    from touchdown.deployable.bound_cache import cached_bound_values
     from touchdown.terrain import make_terrain, parse_terrain_label
 
     terrain, sensor, k, sigma = key
@@ -104,23 +118,36 @@ def bound_column(
     regime = params.with_(sensor=sensor, k=k)
     if sigma is not None:
         regime = regime.with_(sigma_noise=sigma)
-    lands = []
-    for seed, grid in worlds[["seed", "grid"]].itertuples(index=False):
-        if generator == "smooth" and not options:
-            lands.append(make_terrain(regime, int(seed), int(grid)))
-        else:
-            lands.append(make_terrain(regime, int(seed), int(grid), generator=generator, **options))
-    values = (
-        np.concatenate([bound_values([land], land.params_for(regime)) for land in lands])
-        if sigma is None
-        else bound_values(lands, regime)
-    )
-    rows = worlds.assign(policy=BOUND, landing_value=values, terrain=terrain, sensor=sensor, k=k)
-    return rows
+    if generator == "smooth" and not options and sigma is not None:
+        parts = [
+            cached_bound_values(cache, regime, int(seed), sub["grid"].astype(int).tolist(), keep)
+            for seed, sub in worlds.groupby("seed", sort=True)
+        ]
+        values = np.concatenate(parts)
+    else:
+        lands = [
+            make_terrain(regime, int(seed), int(grid), generator=generator, **options)
+            for seed, grid in worlds[["seed", "grid"]].itertuples(index=False)
+        ]
+        values = np.concatenate([bound_values([land], land.params_for(regime)) for land in lands])
+    name = BOUND3 if keep == 3 else BOUND
+    return worlds.assign(policy=name, landing_value=values, terrain=terrain, sensor=sensor, k=k)
 
 
-#: The policy column of the bound's rows (not a policy: a value per world, model §12).
+#: The policy column of the bound's rows (not a policy: a value per world, model §12), at the
+#: default kept altitudes (L = 2 at θ = π/8) ...
 BOUND = "deployable-bound"
+#: ... and keeping the 5-cell look at z = 3 too (tighter, about 1 CPU-second a grid: computed
+#: at the headline regime only, :data:`BOUND3_REGIME`).
+BOUND3 = "deployable-bound:keep=3"
+BOUNDS = (BOUND, BOUND3)
+#: Where the L = 3 bound is computed (k, σ_noise): the headline regime of issue 18.
+BOUND3_REGIME = (15.0, 5.0)
+_BOUND_LABELS = {BOUND: "Deployable bound (L = 2)", BOUND3: "Deployable bound (L = 3)"}
+
+
+def _label(policy: object) -> str:
+    return _BOUND_LABELS.get(str(policy)) or label(str(policy))
 
 
 def _summary(group: pd.DataFrame, beta: float) -> pd.DataFrame:
@@ -130,14 +157,14 @@ def _summary(group: pd.DataFrame, beta: float) -> pd.DataFrame:
         ms = rows["step_ms_mean"].to_numpy() if "step_ms_mean" in rows else np.array([np.nan])
         records.append(
             {
-                "label": "Deployable bound" if policy == BOUND else label(str(policy)),
+                "label": _label(policy),
                 "policy": policy,
                 "n": len(v),
                 # the bound bounds the CE (or, under objective=mean, the mean) only
-                "mean": float(np.mean(v)) if policy != BOUND else np.nan,
-                "p1": float(np.percentile(v, 1)) if policy != BOUND else np.nan,
+                "mean": float(np.mean(v)) if not is_bound(policy) else np.nan,
+                "p1": float(np.percentile(v, 1)) if not is_bound(policy) else np.nan,
                 "ce": float(certainty_equivalent(v, beta)),
-                "ms_per_decision": float(np.nanmean(ms)) if policy != BOUND else np.nan,
+                "ms_per_decision": float(np.nanmean(ms)) if not is_bound(policy) else np.nan,
             }
         )
     return pd.DataFrame(records).sort_values("ce", ascending=False, kind="stable")
@@ -153,7 +180,7 @@ def _paired(group: pd.DataFrame, base: str, beta: float, gap: float | None) -> p
             continue
         c = paired_compare(values[:, 0], values[:, 1], beta)
         record = {
-            "label": "Deployable bound" if policy == BOUND else label(str(policy)),
+            "label": _label(policy),
             "n": c.n,
             "wins": c.wins,
             "ties": c.ties,
@@ -168,7 +195,7 @@ def _paired(group: pd.DataFrame, base: str, beta: float, gap: float | None) -> p
             "p1_lo": c.p1_lo,
             "p1_hi": c.p1_hi,
         }
-        if policy == BOUND:  # a bound on the CE only: its mean and P1 bound nothing
+        if is_bound(policy):  # a bound on the CE only: its mean and P1 bound nothing
             for name in ("mean", "mean_lo", "mean_hi", "p1", "p1_lo", "p1_hi"):
                 record[name] = np.nan
             for name in ("wins", "ties", "losses"):
@@ -204,11 +231,14 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         "best paper heuristic of the regime — the heuristic of highest CE on the tuning grids "
         "(their own base seed), paired on the evaluation grids. Under `gaussian` on the "
         "default terrain (Y ~ N(prior, σ_noise²) per cell, the model the bound is derived in) "
-        "the bound of model §12 (information relaxation keeping the single-cell looks) is "
-        "computed on the same worlds: it bounds the expected CE of every deployable policy, "
+        "the bound of model §12 (information relaxation keeping the looks at z ≤ L: L = 2, the "
+        "single-cell looks, everywhere; L = 3, the 5-cell look at z = 3 too, tighter and "
+        "about 1 CPU-second a grid, at k = 15, σ_noise = 5) is computed on the same worlds "
+        "(cached in OUT/cache/bound): each bounds the expected CE of every deployable policy, "
         "so a planner's sample CE can exceed it only by sampling noise (the paired interval "
         "of bound − planner is the figure to cite); on a DEM it is not computed. "
-        "`gap_closed` is a planner's CE gain over the heuristic as a share of the bound's. The "
+        "`gap_closed` is a planner's CE gain over the heuristic as a share of the tightest "
+        "bound's. The "
         "bound bounds the CE only (it maximises the entropic utility), so it has no mean or "
         "P1. "
         "Decision times are per decision, measured inside the sweep's worker processes. "
@@ -225,8 +255,11 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         if key[1] == "gaussian" and key[0] == "smooth":
             # the bound's derivation needs Y ~ N(prior, σ_noise²) per cell, §2's default
             # terrain; a DEM's refinement is neither Gaussian nor independent (model §12)
-            bound = bound_column(group, key, params)
-            group = pd.concat([group, bound], ignore_index=True)
+            cache = report.out / "cache" / "bound"
+            bounds = [bound_column(group, key, params, cache=cache)]
+            if (key[2], key[3]) == BOUND3_REGIME:
+                bounds.append(bound_column(group, key, params, keep=3, cache=cache))
+            group = pd.concat([group, *bounds], ignore_index=True)
         title = _heading(key)
         summary = _summary(group, rows.beta)
         text = f"### {title}\n\n"
@@ -242,8 +275,9 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
             tables = report.out / "tables"
             tables.mkdir(parents=True, exist_ok=True)
             pd.DataFrame({"policy": [base]}).to_csv(tables / f"{stem}_base.csv", index=False)
-            if BOUND in set(group["policy"]):  # paired on the worlds both hold
-                both = aligned(group, [BOUND, base])
+            present = [b for b in (BOUND3, BOUND) if b in set(group["policy"])]
+            if present:  # the tightest bound, paired on the worlds both hold
+                both = aligned(group, [present[0], base])
                 gap = paired_compare(both[:, 0], both[:, 1], rows.beta).ce
             paired = _paired(group, base, rows.beta, gap)
             if not paired.empty:

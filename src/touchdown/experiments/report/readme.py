@@ -76,10 +76,13 @@ def deployable_block(results: str | Path) -> str:
     base = pd.read_csv(Path(results) / "tables" / f"{DEPLOYABLE_TABLE}_base.csv")
     names = table["policy"].str.split(":").str[0]
     planners = table[names.isin(_PLANNERS)].sort_values("ce", ascending=False)
+    # the tightest bound the report computed (L = 3 at this regime, else L = 2)
+    bound = next(b for b in ("deployable-bound:keep=3", "deployable-bound", "") if
+                 not b or b in set(table["policy"]))  # fmt: skip
     picks = [
         (base["policy"].item(), " (best heuristic on tuning grids)"),
         (planners["policy"].iloc[0], " (best deployable planner on these grids)"),
-        ("deployable-bound", " (bounds every deployable planner's expected CE)"),
+        (bound, " (bounds every deployable planner's expected CE)"),
         ("oracle-exact", " (reads the truth)"),
     ]
     lines = [
@@ -91,6 +94,8 @@ def deployable_block(results: str | Path) -> str:
     ]
     indexed = table.set_index("policy")
     for policy, note in picks:
+        if not policy:
+            continue
         row = indexed.loc[policy]
         cells = [
             "—" if pd.isna(row[name]) else f"{row[name]:.{digits}f}"

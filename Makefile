@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 DEMO_OUT ?= demo-out
 LINT_PATHS := src tests benchmarks examples
 
-.PHONY: demo test test-slow test-browser lint bench venv clean mutate
+.PHONY: demo test test-slow test-browser test-rl lint bench venv clean mutate
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -43,6 +43,20 @@ test-browser: $(STAMP)
 	@$(BIN)/python -m pip install --quiet -e '.[dev,browser]' \
 	  || echo "test-browser: could not install the browser extra; browser tests will skip"
 	$(BIN)/pytest -q -m browser tests/browser
+
+# The learned baselines' tests with the `rl` extra (tests/test_learn.py; without it they
+# skip). PyTorch's CPU build is taken from the machine's wheel folder (WHEELS): asked for
+# by range with no torch installed, pip would download a CUDA build of several GB instead, so
+# without that file (and no torch already installed) the target says so and skips.
+WHEELS ?= /opt/wheels
+TORCH ?= 2.13.0
+test-rl: $(STAMP)
+	@if $(BIN)/python -c 'import torch' >/dev/null 2>&1; then :; \
+	elif ls $(WHEELS)/torch-$(TORCH)+cpu-*.whl >/dev/null 2>&1; then \
+	  $(BIN)/python -m pip install --quiet --find-links $(WHEELS) 'torch==$(TORCH)'; \
+	else echo "test-rl: no torch and no CPU build of torch $(TORCH) in $(WHEELS); the [rl] tests skip"; fi
+	@$(BIN)/python -c 'import torch' >/dev/null 2>&1 && $(BIN)/python -m pip install --quiet -e '.[dev,rl]' || true
+	$(BIN)/pytest -q tests/test_learn.py
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_time.py

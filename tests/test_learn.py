@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import touchdown.learn  # noqa: F401  (registers learned / searched)
+from touchdown.belief import Belief
 from touchdown.cli import main
 from touchdown.engine import batch_spec, run_batch
 from touchdown.env import SiteSelectionEnv, belief_of
@@ -107,6 +108,70 @@ def test_training_is_deterministic_resumable_and_reloads(tmp_path):
             assert int(predicted) == action
             obs, *_ = env.step(action)
         assert record.landing_value == run_episode(spec, land, SMALL).landing_value
+
+
+def _move_values_reference(score, cell, z):
+    """Plain twin of MoveValues' move values: τ·log Σ exp(s/τ) over the cells within L1
+    distance z − 1 of the cell each action (§1 order) leads to, the edge saturating."""
+    rows, cols = score.shape
+    ii, jj = np.indices(score.shape)
+    out = []
+    for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0)):
+        i, j = min(max(cell[0] + di, 0), rows - 1), min(max(cell[1] + dj, 0), cols - 1)
+        reach = np.abs(ii - i) + np.abs(jj - j) <= max(z - 1, 0)
+        out.append(score[reach])
+    return out
+
+
+@needs_rl
+@pytest.mark.parametrize("cell,z", [((0, 0), 8), ((4, 5), 3), ((8, 10), 1), ((2, 9), 5)])
+def test_move_values_are_the_soft_maximum_over_each_moves_reachable_cells(cell, z):
+    import torch
+
+    from touchdown.learn.net import START_SIGMA, MoveValues, policy_kwargs
+
+    env = ScaledObservation(SiteSelectionEnv(rows=9, cols=11, z0=8, sensor="gaussian"))
+    kwargs = policy_kwargs(SMALL)["features_extractor_kwargs"]
+    net = MoveValues(env.observation_space, **kwargs)
+    rng = np.random.default_rng(7)
+    belief = Belief(rng.uniform(-10, 10, SMALL.shape), rng.uniform(0, 5, SMALL.shape))
+    obs = torch.from_numpy(features(belief, cell, z, SMALL)[None, :])
+    with torch.no_grad():
+        score = net.score(obs)[0].numpy().astype(np.float64)
+        got = net(obs)[0].numpy()
+    # at the start the score is μ − 1.25σ in the problem's units (scaled by the half-range)
+    np.testing.assert_allclose(score * 10, belief.mu - START_SIGMA * belief.sigma, atol=1e-4)
+    tau = float(np.exp(net.log_tau.item()))
+    values = np.array(
+        [tau * np.log(np.exp(s / tau).sum()) for s in _move_values_reference(score, cell, z)]
+    )
+    np.testing.assert_allclose(got[:5], values - values.max(), atol=1e-5)
+    np.testing.assert_allclose(got[5], values.max(), atol=1e-5)
+    assert got[6] == pytest.approx(z / SMALL.z0)
+
+
+@needs_rl
+def test_the_untrained_moves_network_heads_for_the_best_scored_cell():
+    """Before any update the actor takes the move whose reachable cells score best: with one
+    cell far above the rest, every greedy step shortens the distance to it."""
+    from stable_baselines3 import PPO
+
+    from touchdown.grid import move
+    from touchdown.learn import net
+    from touchdown.learn.agent import LearnedPolicy
+
+    venv = ScaledObservation(SiteSelectionEnv(rows=9, cols=11, z0=8, sensor="gaussian"))
+    fresh = PPO("MlpPolicy", venv, policy_kwargs=net.policy_kwargs(SMALL), device="cpu")
+    net.start_actor(fresh.policy)
+    policy = LearnedPolicy(fresh, SMALL)
+    belief = Belief(np.zeros(SMALL.shape), np.ones(SMALL.shape))
+    belief.mu[7, 2] = 9.0
+    cell, z = (3, 6), 8  # 4 + 4 = 8 moves from (7, 2): every one must go towards it
+    while z > 0:
+        nxt = move(cell, policy.act(belief, cell, z), SMALL.shape)
+        assert abs(nxt[0] - 7) + abs(nxt[1] - 2) < abs(cell[0] - 7) + abs(cell[1] - 2)
+        cell, z = nxt, z - 1
+    assert cell == (7, 2)
 
 
 @needs_rl

@@ -11,7 +11,7 @@ import click
 from touchdown.cli.group import cli
 from touchdown.cli.options import pop_problem, problem_options
 from touchdown.learn.family import FAMILIES
-from touchdown.learn.training import ALGORITHMS, DEFAULT_PROBLEM, TrainSettings
+from touchdown.learn.training import ALGORITHMS, DEFAULT_PROBLEM, NETWORKS, TrainSettings
 from touchdown.params import Params
 
 
@@ -28,6 +28,14 @@ def _problem(kwargs: dict[str, Any]) -> Params:
     default="ppo",
     show_default=True,
     help="Learning algorithm (stable-baselines3).",
+)
+@click.option(
+    "--network",
+    type=click.Choice(NETWORKS),
+    default=TrainSettings.network,
+    show_default=True,
+    help="moves: a learned score softly maximised over each move's reachable cells; "
+    "mlp: a multilayer perceptron on the flat observation.",
 )
 @click.option(
     "--steps", type=click.IntRange(min=1), required=True, help="Environment steps to train for."
@@ -47,6 +55,7 @@ def _problem(kwargs: dict[str, Any]) -> Params:
 @problem_options
 def train(
     algo: str,
+    network: str,
     steps: int,
     out: str,
     seed: int,
@@ -64,7 +73,12 @@ def train(
 
     params = _problem(kwargs)
     settings = TrainSettings(
-        algo=algo, steps=steps, seed=seed, n_envs=n_envs, checkpoint_every=checkpoint_every
+        algo=algo,
+        network=network,
+        steps=steps,
+        seed=seed,
+        n_envs=n_envs,
+        checkpoint_every=checkpoint_every,
     )
     meta = run_training(out, settings, params, resume=resume, quiet=quiet)
     state = meta["state"]

@@ -43,6 +43,9 @@ from touchdown.params import Params
 META_MEMBER = "touchdown.json"
 #: Algorithms ``touchdown train --algo`` knows (stable-baselines3 classes).
 ALGORITHMS: tuple[str, ...] = ("ppo",)
+#: Networks ``touchdown train --network`` knows: ``moves`` (:mod:`touchdown.learn.net`, the
+#: default) and ``mlp``, stable-baselines3's multilayer perceptron on the flat observation.
+NETWORKS: tuple[str, ...] = ("moves", "mlp")
 #: The problem an agent is trained in by default (issue 22): gaussian sensor, k = 15, σ = 5.
 DEFAULT_PROBLEM: dict[str, Any] = {"sensor": "gaussian", "k": 15.0, "sigma_noise": 5.0}
 
@@ -63,7 +66,8 @@ class TrainSettings:
         batch_size: PPO minibatch size; ``None`` means an eighth of a rollout (a rollout is
             n_envs · episodes_per_rollout · z0 steps, so eight minibatches per epoch).
         ent_coef: Entropy bonus weight.
-        net_arch: Hidden layer widths of the policy and value networks.
+        network: A name of :data:`NETWORKS`.
+        net_arch: Hidden layer widths of the policy and value networks (``mlp`` only).
         checkpoint_every: Environment steps between checkpoints (rounded to rollouts).
 
     """
@@ -77,6 +81,7 @@ class TrainSettings:
     n_epochs: int = 4
     batch_size: int | None = None
     ent_coef: float = 0.01
+    network: str = "moves"
     net_arch: tuple[int, ...] = (128, 128)
     checkpoint_every: int = 50_000
 
@@ -248,6 +253,8 @@ def train(
         raise TouchdownError(
             f"unknown algorithm {settings.algo!r} (known: {', '.join(ALGORITHMS)})"
         )
+    if settings.network not in NETWORKS:
+        raise TouchdownError(f"unknown network {settings.network!r} (known: {', '.join(NETWORKS)})")
     if settings.steps < 1:
         raise TouchdownError(f"steps must be >= 1, got {settings.steps}")
     problem: Params = params or Params(**DEFAULT_PROBLEM)
@@ -281,6 +288,12 @@ def train(
         model = PPO.load(ckpt, env=venv, device="cpu")
     else:
         venv = _make_vec_env(params, state.grids)
+        if settings.network == "moves":
+            from touchdown.learn import net
+
+            kwargs = net.policy_kwargs(params)
+        else:
+            kwargs = {"net_arch": list(settings.net_arch)}
         model = PPO(
             "MlpPolicy",
             venv,
@@ -291,11 +304,13 @@ def train(
             gamma=1.0,
             gae_lambda=0.95,
             ent_coef=settings.ent_coef,
-            policy_kwargs={"net_arch": list(settings.net_arch)},
+            policy_kwargs=kwargs,
             seed=settings.seed,
             device="cpu",
             verbose=0,
         )
+        if settings.network == "moves":
+            net.start_actor(model.policy)
     grids = venv.envs
 
     def meta_of() -> dict[str, Any]:

@@ -8,9 +8,10 @@ docs/environment.md: CE −3.9 against the heuristics' 7.7 after 1.8 M steps). T
 that structure in and learns everything else:
 
 1. **Score map** s = w_μ·μ + w_σ·σ + f(μ, σ, z) per cell, with f a small fully convolutional
-   net (two 3 × 3 layers of 8 channels, then 1 × 1, times 0.1) over the scaled μ and σ maps and the altitude; f starts
-   at zero and (w_μ, w_σ) at (1, −1.25), i.e. at μ − 1.25σ, about the score of the paper's
-   best exploratory heuristics (model §5) — the agent starts there and PPO moves it.
+   net (two 3 × 3 layers of 8 channels, then 1 × 1, times 0.1) over the scaled μ and σ maps
+   and the altitude; f starts at zero and (w_μ, w_σ) at (1, −1.25) in the problem's units,
+   i.e. at μ − 1.25σ, about the score of the paper's best exploratory heuristics (model §5)
+   — the agent starts there and PPO moves it.
 2. **Move values** V_a = τ·log Σ exp(s/τ) over the cells within L1 distance z − 1 of the
    cell the move leads to (the cells still reachable after it, model §5), τ learned.
 3. The actor's logits are a linear map of (V_a − max V, z/z0) that starts at g·(V_a − max V);
@@ -47,6 +48,11 @@ START_GAIN = 20.0
 class MoveValues(BaseFeaturesExtractor):
     """Observation → (V_a − max_a V_a for the five actions, max_a V_a, z / z0)."""
 
+    ii: torch.Tensor
+    jj: torch.Tensor
+    di: torch.Tensor
+    dj: torch.Tensor
+
     def __init__(
         self,
         observation_space: spaces.Box,
@@ -67,7 +73,7 @@ class MoveValues(BaseFeaturesExtractor):
             nn.Conv2d(channels, 1, 1),
         )
         last = self.conv[-1]
-        assert isinstance(last, nn.Conv2d)
+        assert isinstance(last, nn.Conv2d) and last.bias is not None
         nn.init.zeros_(last.weight)
         nn.init.zeros_(last.bias)
         # the observation scales μ by the prior's half-range and σ by σ_noise (observation.py);

@@ -8,6 +8,7 @@ import json
 import zipfile
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import touchdown.learn  # noqa: F401  (registers learned / searched)
@@ -294,5 +295,11 @@ def test_product_j_reports_the_learned_rows(tmp_path):
     assert "Searched" in text and "Best deployable planner (tuning rows): Anticipate" in text
     summary = (out / "tables" / "learned_smooth_gaussian_15p0_5p0.csv").read_text()
     assert "cpu_minutes" in summary
+    claims = pd.read_csv(out / "tables" / "claims_j.csv")
+    searched = claims[claims["claim"].str.contains("at least matches")]
+    assert len(searched) == 1  # tested as worded: non-inferiority at the stated margin
+    assert (
+        "(non-inferiority:" in searched["claim"].item() and "> −0.25)" in searched["claim"].item()
+    )
     if HAVE_RL:
         assert (out / "figures" / "learned_curves.png").is_file()

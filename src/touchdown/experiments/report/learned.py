@@ -11,7 +11,8 @@ or score file the policy names); then every learned row paired with the heuristi
 planner on the grids all ran. The learning curves of every agent are one figure, from the
 curve the agent file carries. Claims, one per learned policy and regime, use the paired rule
 of product (f): "the searched score at least matches the best heuristic on CE" (issue 22's
-goal) and "the agent beats the best deployable planner on CE".
+goal; non-inferiority against the margin of model §8, as every "at least" claim) and "the
+agent beats the best deployable planner on CE".
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import pandas as pd
 import touchdown.learn  # noqa: F401  (registers ``learned`` and ``searched``)
 from touchdown.errors import TouchdownError
 from touchdown.experiments.report.base import Report, Rows, aligned, label
-from touchdown.experiments.report.claims import ClaimResult, decide, difference
+from touchdown.experiments.report.claims import MARGIN, ClaimResult, decide, difference
 from touchdown.experiments.report.deployable import (
     PLANNERS,
     _groups,
@@ -176,8 +177,13 @@ def _claims(
     for policy in learned:
         name = PolicySpec.parse(policy).name
         if name == "searched" and heuristic is not None:
-            claim = f"[{_heading(key)}] {label(policy)} at least matches the best heuristic on CE"
-            evidence = [difference(group, policy, heuristic, "ce", beta, 1, seed=seed)]
+            claim = (
+                f"[{_heading(key)}] {label(policy)} at least matches the best heuristic on CE "
+                f"(non-inferiority: {label(policy)} − best > −{MARGIN:g})"
+            )
+            evidence = [
+                difference(group, policy, heuristic, "ce", beta, 1, threshold=-MARGIN, seed=seed)
+            ]
             out.append(decide(claim, evidence))
         if name == "learned" and planner is not None:
             claim = f"[{_heading(key)}] {label(policy)} beats the best deployable planner on CE"

@@ -253,6 +253,11 @@ def test_readme_deployable_block_is_generated_from_the_committed_results(tmp_pat
     block = deployable_block(results)
     assert readme_block(ROOT / "README.md", DEPLOYABLE_START, DEPLOYABLE_END) == block
     assert "(best deployable planner on these grids)" in block and "Deployable bound" in block
+    # the sentence under the table quotes the paired table: the tightest bound's room above
+    # the best heuristic and the share of it the best planner closes
+    paired = pd.read_csv(results / "tables" / "deployable_smooth_gaussian_15p0_5p0_paired.csv")
+    room = paired.set_index("label").loc["Deployable bound (L = 3)"]
+    assert f"the bound lies {room['ce']:+.2f} [{room['ce_lo']:+.2f}, {room['ce_hi']:+.2f}]" in block
     readme = tmp_path / "README.md"  # one report rewrites the headline and product (i)'s block
     headline = headline_block(results)
     readme.write_text(f"{headline}\n\n{DEPLOYABLE_START}\n{DEPLOYABLE_END}\n")

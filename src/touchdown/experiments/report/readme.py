@@ -102,7 +102,29 @@ def deployable_block(results: str | Path) -> str:
             for name, digits in (("mean", 2), ("p1", 2), ("ce", 2), ("ms_per_decision", 3))
         ]
         lines.append(f"| {row['label']}{note} | " + " | ".join(cells) + " |")
+    lines += ["", *_room(Path(results), bound, planners["policy"].iloc[0], indexed)]
     return DEPLOYABLE_START + "\n" + "\n".join(lines) + "\n" + DEPLOYABLE_END
+
+
+def _room(results: Path, bound: str, planner: str, table: pd.DataFrame) -> list[str]:
+    """The sentence under product (i)'s README table: how much room the bound leaves above
+    the best heuristic and how much of it the best planner closes (from the paired table).
+    """
+    path = results / "tables" / f"{DEPLOYABLE_TABLE}_paired.csv"
+    if not bound or not path.is_file():
+        return []
+    paired = pd.read_csv(path).set_index("label")
+    room, best = paired.loc[table.loc[bound, "label"]], paired.loc[table.loc[planner, "label"]]
+
+    def ci(row: pd.Series) -> str:
+        return f"{row['ce']:+.2f} [{row['ce_lo']:+.2f}, {row['ce_hi']:+.2f}]"
+
+    return [
+        f"Paired on these grids, the bound lies {ci(room)} CE above the best heuristic of the "
+        f"tuning grids: no deployable planner can expect more than that over it. "
+        f"{table.loc[planner, 'label']} is {ci(best)} CE above it, "
+        f"{best['gap_closed']:.0%} of that room."
+    ]
 
 
 def headline_block(results: str | Path) -> str:

@@ -217,8 +217,10 @@ def test_altitude_bands():
     assert [altitude_band(z, 20) for z in (1, 5, 6, 10, 11, 15, 16, 19)] == [0, 0, 1, 1, 2, 2, 3, 3]
 
 
-def test_custom_sensor_is_one_class_and_one_entry():
-    @register_sensor("blind-test")
+def register_blind(name: str) -> type:
+    """Register, under ``name``, a sensor that senses nothing (σ stays as it is)."""
+
+    @register_sensor(name)
     class Blind:
         def __init__(self, params):
             self.params = params
@@ -229,6 +231,11 @@ def test_custom_sensor_is_one_class_and_one_entry():
         def predicted_sigma(self, sigma, z):
             return sigma
 
+    return Blind
+
+
+def test_custom_sensor_is_one_class_and_one_entry():
+    register_blind("blind-test")
     try:
         p = td.Params(rows=8, cols=8, sensor="blind-test")
         t = td.make_terrain(p, 0, 0)

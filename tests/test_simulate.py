@@ -135,3 +135,14 @@ def test_shape_mismatch_is_refused():
     terrain = make_terrain(PARAMS, 0)
     with pytest.raises(TouchdownError, match=r"terrain shape \(\d+, \d+\) does not match params"):
         run_episode("mean", terrain, PARAMS.with_(rows=12))
+
+
+def test_params_read_back_from_their_json_record():
+    import json
+
+    params = Params(rows=7, cols=9, start=(2, 3), sensor="gaussian", k=4.0)
+    record = json.loads(json.dumps(params.to_dict()))  # start becomes a list
+    assert Params.from_dict(record) == params
+    assert Params.from_dict({"rows": 7}) == Params(rows=7)  # the rest at their defaults
+    with pytest.raises(TypeError, match="unexpected keyword argument 'nope'"):
+        Params.from_dict({"nope": 1})

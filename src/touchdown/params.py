@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -157,3 +158,13 @@ class Params:
     def to_dict(self) -> dict[str, Any]:
         """Plain dict of every field, for JSON and experiment records."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> Params:
+        """The problem of a :meth:`to_dict` record read back from JSON (``start`` a list or
+        null there); fields not in ``raw`` take their defaults, an unknown one is refused.
+        """
+        values = dict(raw)
+        if values.get("start") is not None:
+            values["start"] = tuple(values["start"])
+        return cls(**values)

@@ -44,10 +44,7 @@ def _chunk_values(
     from touchdown.deployable.bound import bound_values
     from touchdown.terrain import make_terrain
 
-    raw = dict(params)
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])  # type: ignore[arg-type]
-    problem = Params(**raw)  # type: ignore[arg-type]
+    problem = Params.from_dict(params)
     lands = (make_terrain(problem, seed, g) for g in grids)
     return bound_values(lands, problem, **settings)  # type: ignore[arg-type]
 

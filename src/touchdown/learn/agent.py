@@ -17,7 +17,7 @@ import numpy as np
 
 from touchdown.errors import TouchdownError
 from touchdown.learn.observation import features
-from touchdown.learn.training import _params_from_json, read_meta, require_rl
+from touchdown.learn.training import read_meta, require_rl
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
 from touchdown.sensing import Belief
@@ -76,7 +76,7 @@ def build_learned(spec: PolicySpec, params: Params, terrain: Terrain) -> Learned
     if not path:
         raise TouchdownError("policy 'learned' needs the agent file: learned:path=agent.zip")
     model, meta = load_agent(os.path.expanduser(path))
-    trained = Params(**_params_from_json(meta["params"]))
+    trained = Params.from_dict(meta["params"])
     for name in _SHAPE_FIELDS:
         if getattr(trained, name) != getattr(params, name):
             raise TouchdownError(

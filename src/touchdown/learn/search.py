@@ -25,7 +25,7 @@ from touchdown.engine import Block, batch_spec, run_batch
 from touchdown.errors import TouchdownError
 from touchdown.learn.family import FAMILIES, Member
 from touchdown.learn.grids import TUNING_SEED
-from touchdown.learn.training import DEFAULT_PROBLEM, _params_from_json, _params_json
+from touchdown.learn.training import DEFAULT_PROBLEM, _params_json
 from touchdown.metrics import certainty_equivalent
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, Policy
@@ -168,4 +168,3 @@ def build_searched(spec: PolicySpec, params: Params, terrain: Terrain) -> Policy
 
 
 __all__ = ["TuneSettings", "build_searched", "read_score", "searched_member", "tune"]
-_ = _params_from_json

@@ -281,7 +281,7 @@ def train(
                 f"checkpoint {str(ckpt)!r} was written with other settings; train afresh "
                 "without --resume, or give the same options"
             )
-        if Params(**_params_from_json(meta["params"])) != params:
+        if Params.from_dict(meta["params"]) != params:
             raise TouchdownError(f"checkpoint {str(ckpt)!r} was written for another problem")
         state = TrainState(**meta["state"])
         venv = _make_vec_env(params, state.grids)
@@ -386,10 +386,3 @@ def train(
     save(out)
     save(ckpt)
     return meta_of()
-
-
-def _params_from_json(raw: dict[str, Any]) -> dict[str, Any]:
-    raw = dict(raw)
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])
-    return raw

@@ -213,9 +213,9 @@ def world_params(manifest: dict[str, Any], row: dict[str, Any]) -> Params:
     """
     known = {f.name for f in fields(Params)}
     stored = {k: v for k, v in manifest.get("params", {}).items() if k in known}
-    if stored.get("start") is not None:
-        stored["start"] = tuple(stored["start"])
-    return Params(**stored).with_(k=row["k"], sigma_noise=row["sigma_noise"], sensor=row["sensor"])
+    return Params.from_dict(stored).with_(
+        k=row["k"], sigma_noise=row["sigma_noise"], sensor=row["sensor"]
+    )
 
 
 def _slug(text: str) -> str:

@@ -50,13 +50,6 @@ def is_bound(policy: object) -> bool:
     return policy in BOUNDS
 
 
-def _params(manifest: dict[str, Any]) -> Params:
-    raw = dict(manifest.get("params", {}))
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])
-    return Params(**raw)
-
-
 def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, float, float | None], Any]]:
     """(terrain, sensor, k, σ_noise or None on a physical terrain) and its rows."""
     smooth = frame["terrain"] == "smooth"
@@ -223,7 +216,7 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
     planners = evals[evals["policy"].map(_name).isin(PLANNERS)]
     if planners.empty:
         return None
-    params = _params(rows.manifest)
+    params = Params.from_dict(rows.manifest.get("params", {}))
     tuning = frame[frame["role"] == "tuning"]
     report.add(
         "## (i) Deployable planners (model §12)\n\n"
@@ -294,7 +287,7 @@ def deployable_claims(rows: Rows) -> list[ClaimResult]:
     """
     evals = rows.all[rows.all["role"] == "eval"]
     tuning = rows.all[rows.all["role"] == "tuning"]
-    params = _params(rows.manifest)
+    params = Params.from_dict(rows.manifest.get("params", {}))
     claims: list[ClaimResult] = []
     for key, group in _groups(evals):
         if not any(_name(str(p)) in PLANNERS for p in group["policy"].unique()):

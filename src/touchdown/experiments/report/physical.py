@@ -13,7 +13,6 @@ the oracle values are absent.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -35,13 +34,6 @@ MEAN = "mean"
 RISK_AVERSE = ("entropic-max:explore", "cvar:explore:alpha=0.25")
 BELIEF = "mcts-belief"
 BLACKBOX = "mcts-blackbox"
-
-
-def _params(manifest: dict[str, Any]) -> Params:
-    raw = dict(manifest.get("params", {}))
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])
-    return Params(**raw)
 
 
 def _paired(
@@ -149,7 +141,7 @@ def physical_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         return None
     from touchdown.dem.report import physical_product as section
 
-    text = section(lunar, report.out, _params(rows.manifest))
+    text = section(lunar, report.out, Params.from_dict(rows.manifest.get("params", {})))
     report.add(text)
     invariants = physical_invariants(lunar)
     report.add(

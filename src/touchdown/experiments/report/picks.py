@@ -27,10 +27,7 @@ STAT_NAMES = ("mean", "P1", "CE")
 
 def problem(rows: Rows) -> Params:
     """The experiment's problem parameters (the model's defaults where the manifest has none)."""
-    raw = dict(rows.manifest.get("params", {}))
-    if raw.get("start") is not None:
-        raw["start"] = tuple(raw["start"])
-    return Params(**raw)
+    return Params.from_dict(rows.manifest.get("params", {}))
 
 
 def tuned_pick(

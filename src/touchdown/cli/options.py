@@ -191,6 +191,13 @@ def load_problem(terrain_file: str, kwargs: dict[str, Any]) -> tuple[Terrain, Pa
     on the command line override the file's ``start`` and ``sigma_noise``.
     """
     changes, explicit = pop_problem(kwargs)
+    return fit_terrain_file(terrain_file, changes, explicit)
+
+
+def fit_terrain_file(
+    terrain_file: str, changes: dict[str, Any], explicit: frozenset[str]
+) -> tuple[Terrain, Params]:
+    """:func:`load_problem` once the problem options are popped (``changes``, ``explicit``)."""
     land = load_terrain(terrain_file)
     for name, size in (("rows", land.shape[0]), ("cols", land.shape[1])):
         if name in changes and changes[name] != size:

@@ -8,7 +8,7 @@ import click
 
 from touchdown.cli.dem import DemArgs, dem_terrain
 from touchdown.cli.group import cli
-from touchdown.cli.options import pop_problem, problem_options
+from touchdown.cli.options import fit_terrain_file, pop_problem, problem_options
 from touchdown.errors import TouchdownError
 from touchdown.files import check_writable
 from touchdown.params import Params
@@ -16,7 +16,6 @@ from touchdown.terrain import (
     PRIOR_GENERATORS,
     REFINEMENT_GENERATORS,
     Terrain,
-    load_terrain,
     make_terrain,
 )
 
@@ -50,14 +49,7 @@ def _terrain(
     if terrain_file is not None:
         if dem.active:
             raise TouchdownError("--generator and the DEM options do not apply to --terrain")
-        land = load_terrain(terrain_file)
-        for name, size in (("rows", land.shape[0]), ("cols", land.shape[1])):
-            if name in changes and changes[name] != size:
-                raise TouchdownError(
-                    f"--{name} {changes[name]} does not match the terrain file's {size} {name}"
-                )
-        fitted = {**changes, "rows": land.shape[0], "cols": land.shape[1]}
-        return land, land.params_for(Params(**fitted), explicit)
+        return fit_terrain_file(terrain_file, changes, explicit)
     if dem.active:  # a DEM file or a whole-terrain generator (it refuses a DEM option alone)
         land, _, _, _, _ = dem_terrain(dem, seed, grid, changes, explicit)
         return land, land.params_for(

@@ -57,7 +57,31 @@ class DemArgs:
 
 
 def dem_options(fn: F) -> F:
-    """Add ``--dem --generator --cell-size --orbital-gsd --pixel-size --save-dem --png``."""
+    """Add :func:`dem_source_options` and ``--save-dem --png`` (``touchdown terrain``)."""
+    options = [
+        click.option(
+            "--save-dem",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="Also write the synthetic DEM as a GeoTIFF (with --generator lunar).",
+        ),
+        click.option(
+            "--png",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="Also write a preview: DEM, slope, roughness, prior and truth.",
+        ),
+    ]
+    for option in reversed(options):
+        fn = option(fn)
+    return dem_source_options(fn)
+
+
+def dem_source_options(fn: F) -> F:
+    """Add ``--dem --generator --cell-size --orbital-gsd --pixel-size`` and
+    :func:`dem_input_options`: a terrain from a DEM file or a whole-terrain generator (every
+    command that builds one; :func:`pop_dem` takes them out).
+    """
     positive = click.FloatRange(min=0, min_open=True)
     options = [
         click.option(
@@ -86,18 +110,6 @@ def dem_options(fn: F) -> F:
             default=None,
             help="DEM pixel size in metres: for --dem files without a geotransform; for "
             "lunar, the synthetic DEM's pixel [0.2].",
-        ),
-        click.option(
-            "--save-dem",
-            type=click.Path(dir_okay=False),
-            default=None,
-            help="Also write the synthetic DEM as a GeoTIFF (with --generator lunar).",
-        ),
-        click.option(
-            "--png",
-            type=click.Path(dir_okay=False),
-            default=None,
-            help="Also write a preview: DEM, slope, roughness, prior and truth.",
         ),
         *dem_input_options(),
     ]
@@ -135,9 +147,11 @@ def dem_input_options() -> list[Callable[[F], F]]:
 
 
 def pop_dem(kwargs: dict[str, Any]) -> DemArgs:
-    """Take the DEM options out of a command's keyword arguments."""
+    """Take the DEM options out of a command's keyword arguments (those a command does not
+    have, e.g. ``--save-dem`` beside :func:`dem_source_options` alone, are not given).
+    """
     return DemArgs(
-        **{key: kwargs.pop(key) for key in _KEYS},
+        **{key: kwargs.pop(key, None) for key in _KEYS},
         allow_degenerate=bool(kwargs.pop("allow_degenerate", False)),
     )
 

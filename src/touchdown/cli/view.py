@@ -6,7 +6,7 @@ from typing import Any
 
 import click
 
-from touchdown.cli.dem import DemArgs, dem_terrain
+from touchdown.cli.dem import DemArgs, dem_source_options, dem_terrain, pop_dem
 from touchdown.cli.group import cli
 from touchdown.cli.options import fit_terrain_file, pop_problem, problem_options
 from touchdown.errors import TouchdownError
@@ -87,23 +87,7 @@ def _terrain(
     show_default=True,
     help=f"Refinement generator with --seed ({', '.join(sorted(REFINEMENT_GENERATORS))}).",
 )
-@click.option(
-    "--generator", help="Whole-terrain generator with --seed (smooth, lunar: a synthetic DEM)."
-)
-@click.option(
-    "--dem", type=click.Path(dir_okay=False), help="Build the terrain from a GeoTIFF DEM."
-)
-@click.option("--cell-size", type=click.FloatRange(min=0, min_open=True), help="DEM cell, m [4].")
-@click.option(
-    "--orbital-gsd",
-    type=click.FloatRange(min=0, min_open=True),
-    help="Orbital ground sample distance behind a DEM's prior, m [1].",
-)
-@click.option(
-    "--pixel-size",
-    type=click.FloatRange(min=0, min_open=True),
-    help="DEM pixel size in m (a --dem file without a geotransform; lunar's pixel) [0.2].",
-)
+@dem_source_options
 @click.option(
     "--policies",
     default="mean,cvar:explore:alpha=0.25",
@@ -140,11 +124,6 @@ def view(
     grid: int,
     prior: str,
     refinement: str,
-    generator: str | None,
-    dem: str | None,
-    cell_size: float | None,
-    orbital_gsd: float | None,
-    pixel_size: float | None,
     policies: str,
     title: str | None,
     pair: str | None,
@@ -164,12 +143,13 @@ def view(
     from touchdown.viewer import episode_view, parse_policy_list, view_results
 
     check_writable(out)
+    args = pop_dem(kwargs)
     if results is not None:
         given = {
             "--terrain": terrain_file,
             "--seed": seed,
-            "--dem": dem,
-            "--generator": generator,
+            "--dem": args.dem,
+            "--generator": args.generator,
             "--title": title,
         }
         for flag, value in given.items():
@@ -190,10 +170,6 @@ def view(
     if pair is not None:
         raise TouchdownError("--pair is for a results index (touchdown view RESULTS --out ...)")
     specs = parse_policy_list(policies)
-    args = DemArgs(
-        dem=dem, generator=generator, cell_size=cell_size, orbital_gsd=orbital_gsd,
-        pixel_size=pixel_size,
-    )  # fmt: skip
     land, params = _terrain(terrain_file, seed, grid, prior, refinement, args, kwargs)
     page, runs = episode_view(land, params, specs, title=title)
     page.save(out)

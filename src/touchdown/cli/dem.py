@@ -72,9 +72,7 @@ def dem_options(fn: F) -> F:
             help="Also write a preview: DEM, slope, roughness, prior and truth.",
         ),
     ]
-    for option in reversed(options):
-        fn = option(fn)
-    return dem_source_options(fn)
+    return dem_source_options(_with(fn, options))
 
 
 def dem_source_options(fn: F) -> F:
@@ -113,6 +111,11 @@ def dem_source_options(fn: F) -> F:
         ),
         *dem_input_options(),
     ]
+    return _with(fn, options)
+
+
+def _with(fn: F, options: list[Callable[[F], F]]) -> F:
+    """``fn`` with the click options, listed in ``--help`` in their order."""
     for option in reversed(options):
         fn = option(fn)
     return fn

@@ -7,7 +7,7 @@ gains one decorator and one branch.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
@@ -114,7 +114,7 @@ def dem_source_options(fn: F) -> F:
     return _with(fn, options)
 
 
-def _with(fn: F, options: list[Callable[[F], F]]) -> F:
+def _with(fn: F, options: Sequence[Callable[[Any], Any]]) -> F:
     """``fn`` with the click options, listed in ``--help`` in their order."""
     for option in reversed(options):
         fn = option(fn)

@@ -520,27 +520,9 @@ def _with_progress(
     if not show:
         yield from stream
         return
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    from touchdown.progress import progress_bar
 
-    columns = (
-        TextColumn("episodes"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    )
-    from rich.console import Console
-
-    # status, like the command's other lines: stdout stays the results (a table to pipe)
-    with Progress(*columns, transient=False, console=Console(stderr=True)) as bar:
+    with progress_bar("episodes") as bar:
         job = bar.add_task("episodes", total=total)
         for task, frame in stream:
             yield task, frame

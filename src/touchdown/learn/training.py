@@ -205,27 +205,11 @@ def _progress(total: int, done: int, quiet: bool) -> Iterator[Callable[[int, str
 
         yield line
         return
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    from rich.progress import TextColumn
 
-    with Progress(
-        TextColumn("train"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("steps"),
-        TimeElapsedColumn(),
-        TextColumn("eta"),
-        TimeRemainingColumn(),
-        TextColumn("{task.fields[text]}"),
-        console=console,
-        transient=False,
-    ) as bar:
+    from touchdown.progress import progress_bar
+
+    with progress_bar("train", "steps", TextColumn("{task.fields[text]}"), console=console) as bar:
         task = bar.add_task("train", total=total, completed=done, text="")
 
         def update(steps: int, text: str) -> None:

@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 from touchdown import Params  # noqa: E402
 from touchdown.dem.hazard import assess  # noqa: E402
-from touchdown.dem.lunar import LunarParams, lunar_dem  # noqa: E402
+from touchdown.dem.lunar import LunarParams, lunar_craters, lunar_dem, lunar_rocks  # noqa: E402
 from touchdown.dem.value import landing_value  # noqa: E402
 from touchdown.terrain import grid_rng  # noqa: E402
 
@@ -101,35 +101,15 @@ def measure(make_dem, lunar, params: Params, seed: int, grids: int) -> dict[str,
 
 def populations(seed: int, grids: int) -> dict[str, float]:
     """The new crater and rock populations of the same grids: states, d/D, boulder density."""
-    from touchdown.dem.craters import draw_craters
-    from touchdown.dem.rocks import draw_rocks
-
     lunar = LunarParams()
     side = (Params().rows * lunar.cell_m, Params().cols * lunar.cell_m)
     classes, ratios, boulders = [], [], 0
     for g in range(grids):
         rng = np.random.default_rng(seed * 1_000_003 + g)
-        craters = draw_craters(
-            rng,
-            side,
-            lunar.crater_coefficient,
-            lunar.crater_exponent,
-            lunar.crater_d_min_m,
-            lunar.crater_d_max_m,
-            lunar.angle_of_repose_deg,
-            lunar.crater_visible_fraction,
-        )
+        craters = lunar_craters(rng, side, lunar)
         classes.append(craters.degradation_class)
         ratios.append(craters.depth_ratio)
-        rocks = draw_rocks(
-            rng,
-            side,
-            lunar.rock_coefficient,
-            lunar.rock_exponent,
-            lunar.rock_d_min_m,
-            lunar.rock_d_max_m,
-            lunar.rock_height_ratio,
-        )
+        rocks = lunar_rocks(rng, side, lunar)
         inside = ((rocks.centres >= 0) & (rocks.centres < np.array(side))).all(axis=1)
         boulders += int(np.sum(rocks.diameters[inside] >= 1.0))
     c, r = np.concatenate(classes), np.concatenate(ratios)

@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from touchdown.dem.build import HazardSettings, terrain_from_dem
-from touchdown.dem.craters import add_craters, draw_craters
-from touchdown.dem.rocks import add_rocks, draw_rocks
+from touchdown.dem.craters import Craters, add_craters, draw_craters
+from touchdown.dem.rocks import Rocks, add_rocks, draw_rocks
 from touchdown.dem.surface import fractal_surface
 from touchdown.errors import TouchdownError, did_you_mean
 from touchdown.params import Params
@@ -168,14 +168,11 @@ class LunarParams:
         return (int(round(params.rows * per_cell)), int(round(params.cols * per_cell)))
 
 
-def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> Array:
-    """The synthetic DEM (metres) of one grid: fractal base, then craters, then rocks."""
-    shape = lunar.dem_shape(params)
-    extent = (shape[0] * lunar.pixel_m, shape[1] * lunar.pixel_m)
-    side = float(np.sqrt(shape[0] * shape[1])) * lunar.pixel_m
-    rms = lunar.rms_height_m * (side / lunar.rms_baseline_m) ** lunar.hurst
-    dem = fractal_surface(rng, shape, rms, lunar.hurst)
-    craters = draw_craters(
+def lunar_craters(
+    rng: np.random.Generator, extent: tuple[float, float], lunar: LunarParams
+) -> Craters:
+    """The crater population of a DEM of ``extent`` (y, x metres) under ``lunar``."""
+    return draw_craters(
         rng,
         extent,
         lunar.crater_coefficient,
@@ -186,8 +183,11 @@ def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> A
         lunar.crater_visible_fraction,
         lunar.crater_depth_ratio,
     )
-    add_craters(dem, lunar.pixel_m, craters)
-    rocks = draw_rocks(
+
+
+def lunar_rocks(rng: np.random.Generator, extent: tuple[float, float], lunar: LunarParams) -> Rocks:
+    """The rock population of a DEM of ``extent`` (y, x metres) under ``lunar``."""
+    return draw_rocks(
         rng,
         extent,
         lunar.rock_coefficient,
@@ -196,6 +196,18 @@ def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> A
         lunar.rock_d_max_m,
         lunar.rock_height_ratio,
     )
+
+
+def lunar_dem(rng: np.random.Generator, params: Params, lunar: LunarParams) -> Array:
+    """The synthetic DEM (metres) of one grid: fractal base, then craters, then rocks."""
+    shape = lunar.dem_shape(params)
+    extent = (shape[0] * lunar.pixel_m, shape[1] * lunar.pixel_m)
+    side = float(np.sqrt(shape[0] * shape[1])) * lunar.pixel_m
+    rms = lunar.rms_height_m * (side / lunar.rms_baseline_m) ** lunar.hurst
+    dem = fractal_surface(rng, shape, rms, lunar.hurst)
+    craters = lunar_craters(rng, extent, lunar)
+    add_craters(dem, lunar.pixel_m, craters)
+    rocks = lunar_rocks(rng, extent, lunar)
     add_rocks(dem, lunar.pixel_m, rocks)
     return dem
 

@@ -26,6 +26,7 @@ import pandas as pd  # noqa: E402
 from touchdown.errors import TouchdownError  # noqa: E402
 from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
+from touchdown.params import Params  # noqa: E402
 from touchdown.plots import is_reference  # noqa: E402
 from touchdown.policies import HEURISTIC_POLICIES, PAPER_POLICIES, PolicySpec  # noqa: E402
 from touchdown.results import WORLD, once_per_world, with_defaults  # noqa: E402
@@ -227,6 +228,11 @@ class Rows:
     def regime(self, k: float, sigma: float, tuning: bool = False) -> pd.DataFrame:
         """Rows of one regime (evaluation rows unless ``tuning``)."""
         return regime(self.tuning if tuning else self.evals, k, sigma)
+
+    @property
+    def params(self) -> Params:
+        """The experiment's problem (the model's defaults where the manifest has none)."""
+        return Params.from_dict(self.manifest.get("params", {}))
 
     @property
     def sensors(self) -> list[str]:

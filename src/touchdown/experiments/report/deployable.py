@@ -216,7 +216,7 @@ def deployable_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
     planners = evals[evals["policy"].map(_name).isin(PLANNERS)]
     if planners.empty:
         return None
-    params = Params.from_dict(rows.manifest.get("params", {}))
+    params = rows.params
     tuning = frame[frame["role"] == "tuning"]
     report.add(
         "## (i) Deployable planners (model §12)\n\n"
@@ -287,7 +287,7 @@ def deployable_claims(rows: Rows) -> list[ClaimResult]:
     """
     evals = rows.all[rows.all["role"] == "eval"]
     tuning = rows.all[rows.all["role"] == "tuning"]
-    params = Params.from_dict(rows.manifest.get("params", {}))
+    params = rows.params
     claims: list[ClaimResult] = []
     for key, group in _groups(evals):
         if not any(_name(str(p)) in PLANNERS for p in group["policy"].unique()):

@@ -27,7 +27,6 @@ from touchdown.experiments.report.claims import (
     missing_policies,
     not_tested,
 )
-from touchdown.params import Params
 
 MEAN = "mean"
 #: The paper's two best exploratory risk-averse heuristics (its headline).
@@ -141,7 +140,7 @@ def physical_product(report: Report, rows: Rows) -> list[ClaimResult] | None:
         return None
     from touchdown.dem.report import physical_product as section
 
-    text = section(lunar, report.out, Params.from_dict(rows.manifest.get("params", {})))
+    text = section(lunar, report.out, rows.params)
     report.add(text)
     invariants = physical_invariants(lunar)
     report.add(

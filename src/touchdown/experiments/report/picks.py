@@ -19,15 +19,9 @@ from touchdown.experiments.report.base import (
     seeds_text,
 )
 from touchdown.experiments.report.claims import as_evaluated
-from touchdown.params import Params
 
 #: Summary statistics a pick can maximise, by index of :func:`metrics`.
 STAT_NAMES = ("mean", "P1", "CE")
-
-
-def problem(rows: Rows) -> Params:
-    """The experiment's problem parameters (the model's defaults where the manifest has none)."""
-    return Params.from_dict(rows.manifest.get("params", {}))
 
 
 def tuned_pick(
@@ -42,7 +36,7 @@ def tuned_pick(
     tuning = rows.regime(*where, tuning=True)
     if tuning.empty:
         return "", f"no tuning rows {at} to pick from"
-    mapped = as_evaluated(tuning, candidates, problem(rows))
+    mapped = as_evaluated(tuning, candidates, rows.params)
     have = [c for c in candidates if c in set(mapped["policy"])]
     values = aligned(mapped, have) if have else np.empty((0, 0))
     if len(values) == 0:

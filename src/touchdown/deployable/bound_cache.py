@@ -11,6 +11,7 @@ older file). Files are written whole (temporary name, then renamed).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from collections.abc import Sequence
@@ -20,16 +21,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from touchdown.deployable import bound, predictive
+from touchdown.deployable.bound import bound_values
 from touchdown.files import atomic_write
 from touchdown.params import Params
+from touchdown.terrain import make_terrain
 
 #: Worlds per cached chunk.
 CHUNK = 100
 
 
 def _source_digest() -> str:
-    from touchdown.deployable import bound, predictive
-
     digest = hashlib.sha256()
     for module in (bound, predictive):
         assert module.__file__ is not None
@@ -41,17 +43,12 @@ def _chunk_values(
     params: dict[str, object], seed: int, grids: list[int], settings: dict[str, object]
 ) -> NDArray[np.float64]:
     """One chunk's values (run in a worker process)."""
-    from touchdown.deployable.bound import bound_values
-    from touchdown.terrain import make_terrain
-
     problem = Params.from_dict(params)
     lands = (make_terrain(problem, seed, g) for g in grids)
     return bound_values(lands, problem, **settings)  # type: ignore[arg-type]
 
 
 def _npy(values: NDArray[np.float64]) -> bytes:
-    import io
-
     buffer = io.BytesIO()
     np.save(buffer, values)
     return buffer.getvalue()

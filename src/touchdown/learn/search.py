@@ -25,7 +25,7 @@ from touchdown.engine import Block, batch_spec, run_batch
 from touchdown.errors import TouchdownError
 from touchdown.learn.family import FAMILIES, Member
 from touchdown.learn.grids import TUNING_SEED
-from touchdown.learn.training import DEFAULT_PROBLEM, _params_json
+from touchdown.learn.training import DEFAULT_PROBLEM
 from touchdown.metrics import certainty_equivalent
 from touchdown.params import Params
 from touchdown.planners import OneStepPlanner, Policy
@@ -116,7 +116,7 @@ def tune(
         "x": best_x,
         "tuning_ce": best_ce,
         "settings": asdict(settings),
-        "params": _params_json(params),
+        "params": params.to_dict(),
         "tuning_seed": TUNING_SEED,
         "episodes": settings.grids * (1 + settings.generations * settings.popsize),
         "cpu_seconds": time.process_time() - started,

@@ -146,10 +146,6 @@ def _write_meta(path: Path, meta: dict[str, Any]) -> None:
         archive.writestr(META_MEMBER, json.dumps(meta, indent=1))
 
 
-def _params_json(params: Params) -> dict[str, Any]:
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(params).items()}
-
-
 def _reseed(seed: int, steps: int) -> None:
     """Reseed every stream PPO draws from (torch: actions; numpy: minibatches)."""
     import random
@@ -171,7 +167,7 @@ def _make_vec_env(params: Params, grids: list[int]) -> Any:
 
     def make(first: int) -> Callable[[], Any]:
         def build() -> Any:
-            env = SiteSelectionEnv(**_params_json(params) | {"start": params.start})
+            env = SiteSelectionEnv(**params.to_dict())
             return TuningGrids(ScaledObservation(env), first, len(grids))
 
         return build
@@ -301,7 +297,7 @@ def train(
         return {
             "algo": settings.algo,
             "settings": asdict(settings) | {"net_arch": list(settings.net_arch)},
-            "params": _params_json(params),
+            "params": params.to_dict(),
             "tuning_seed": TUNING_SEED,
             "observation": "touchdown.learn.observation.features",
             "state": asdict(state),

@@ -72,7 +72,7 @@ def dem_options(fn: F) -> F:
             help="Also write a preview: DEM, slope, roughness, prior and truth.",
         ),
     ]
-    return dem_source_options(_with(fn, options))
+    return dem_source_options(with_options(fn, options))
 
 
 def dem_source_options(fn: F) -> F:
@@ -111,11 +111,13 @@ def dem_source_options(fn: F) -> F:
         ),
         *dem_input_options(),
     ]
-    return _with(fn, options)
+    return with_options(fn, options)
 
 
-def _with(fn: F, options: Sequence[Callable[[Any], Any]]) -> F:
-    """``fn`` with the click options, listed in ``--help`` in their order."""
+def with_options(fn: F, options: Sequence[Callable[[Any], Any]]) -> F:
+    """``fn`` with the click options, listed in ``--help`` in their order (every option
+    group of the command line: :mod:`touchdown.cli.options` too).
+    """
     for option in reversed(options):
         fn = option(fn)
     return fn

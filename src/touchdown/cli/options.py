@@ -8,10 +8,11 @@ from typing import Any, TypeVar
 
 import click
 
+from touchdown.cli.dem import dem_input_options, with_options
 from touchdown.errors import TouchdownError
 from touchdown.params import Params
 from touchdown.policies import PolicySpec
-from touchdown.terrain import Terrain, load_terrain
+from touchdown.terrain import PRIOR_GENERATORS, REFINEMENT_GENERATORS, Terrain, load_terrain
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -94,9 +95,7 @@ def problem_options(fn: F) -> F:
             help=f"Sensor model of a look: designed or gaussian (model §10) [{defaults.sensor}].",
         ),
     ]
-    for opt in reversed(opts):
-        fn = opt(fn)
-    return fn
+    return with_options(fn, opts)
 
 
 def policy_options(fn: F) -> F:
@@ -129,9 +128,7 @@ def policy_options(fn: F) -> F:
             help="Seed of the policy's own random stream (mcts-belief, mcts-blackbox) [0].",
         ),
     ]
-    for opt in reversed(opts):
-        fn = opt(fn)
-    return fn
+    return with_options(fn, opts)
 
 
 def pop_problem(kwargs: dict[str, Any]) -> tuple[dict[str, Any], frozenset[str]]:
@@ -184,6 +181,40 @@ def terrain_option(fn: F) -> F:
     )(fn)
 
 
+def draw_options(fn: F) -> F:
+    """Add ``--seed --grid --prior --refinement``: a terrain drawn as model §2 draws grid g of
+    base seed S (``touchdown terrain``, ``touchdown view``).
+    """
+    options = [
+        click.option(
+            "--seed",
+            type=click.IntRange(min=0),
+            default=None,
+            help="Base seed S of the drawn terrain (§2; not needed with --dem).",
+        ),
+        click.option(
+            "--grid",
+            type=click.IntRange(min=0),
+            default=0,
+            show_default=True,
+            help="Grid number g of the seed.",
+        ),
+        click.option(
+            "--prior",
+            default="smooth",
+            show_default=True,
+            help=f"Prior generator ({', '.join(sorted(PRIOR_GENERATORS))}, or yours: --import).",
+        ),
+        click.option(
+            "--refinement",
+            default="gaussian",
+            show_default=True,
+            help=f"Refinement generator ({', '.join(sorted(REFINEMENT_GENERATORS))}, or yours).",
+        ),
+    ]
+    return with_options(fn, options)
+
+
 def load_problem(terrain_file: str, kwargs: dict[str, Any]) -> tuple[Terrain, Params]:
     """Load the terrain file and fit the problem options to it (§9).
 
@@ -213,8 +244,6 @@ def terrain_choice_options(fn: F) -> F:
     ``--generator NAME[,NAME…] --terrain-params K=V[,K=V…] --dem FILE --band --z-scale
     --allow-degenerate``.
     """
-    from touchdown.cli.dem import dem_input_options
-
     opts = [
         click.option(
             "--generator",
@@ -243,9 +272,7 @@ def terrain_choice_options(fn: F) -> F:
         ),
         *dem_input_options(),
     ]
-    for opt in reversed(opts):
-        fn = opt(fn)
-    return fn
+    return with_options(fn, opts)
 
 
 def parse_terrain_params(text: str | None) -> dict[str, Any]:

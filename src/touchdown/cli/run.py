@@ -13,6 +13,7 @@ import pandas as pd
 from touchdown.cli.dem import dem_command, dem_options, pop_dem
 from touchdown.cli.group import cli
 from touchdown.cli.options import (
+    draw_options,
     load_problem,
     policy_options,
     pop_policy,
@@ -38,8 +39,6 @@ from touchdown.sensing import Belief, sense
 from touchdown.simulate import run_episode
 from touchdown.sweep import summary_table, terrain_rows
 from touchdown.terrain import (
-    PRIOR_GENERATORS,
-    REFINEMENT_GENERATORS,
     Terrain,
     make_terrain,
     save_terrain,
@@ -51,32 +50,8 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
 @cli.command()
-@click.option(
-    "--seed",
-    type=click.IntRange(min=0),
-    default=None,
-    help="Base seed S of the sweep (required unless --dem).",
-)
-@click.option(
-    "--grid",
-    type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Grid number g within the sweep.",
-)
+@draw_options
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="Output .npz file.")
-@click.option(
-    "--prior",
-    default="smooth",
-    show_default=True,
-    help=f"Prior generator ({', '.join(sorted(PRIOR_GENERATORS))}, or one of yours: --import).",
-)
-@click.option(
-    "--refinement",
-    default="gaussian",
-    show_default=True,
-    help=f"Refinement generator ({', '.join(sorted(REFINEMENT_GENERATORS))}, or yours).",
-)
 @dem_options
 @problem_options
 def terrain(

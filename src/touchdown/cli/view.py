@@ -8,13 +8,11 @@ import click
 
 from touchdown.cli.dem import DemArgs, dem_source_options, dem_terrain, pop_dem
 from touchdown.cli.group import cli
-from touchdown.cli.options import fit_terrain_file, pop_problem, problem_options
+from touchdown.cli.options import draw_options, fit_terrain_file, pop_problem, problem_options
 from touchdown.errors import TouchdownError
 from touchdown.files import check_writable
 from touchdown.params import Params
 from touchdown.terrain import (
-    PRIOR_GENERATORS,
-    REFINEMENT_GENERATORS,
     Terrain,
     make_terrain,
 )
@@ -71,22 +69,7 @@ def _terrain(
 @click.option(
     "--terrain", "terrain_file", type=click.Path(dir_okay=False), help="Terrain file (.npz)."
 )
-@click.option("--seed", type=click.IntRange(min=0), help="Draw the terrain: base seed S (§2).")
-@click.option(
-    "--grid", type=click.IntRange(min=0), default=0, show_default=True, help="Grid number g."
-)
-@click.option(
-    "--prior",
-    default="smooth",
-    show_default=True,
-    help=f"Prior generator with --seed ({', '.join(sorted(PRIOR_GENERATORS))}).",
-)
-@click.option(
-    "--refinement",
-    default="gaussian",
-    show_default=True,
-    help=f"Refinement generator with --seed ({', '.join(sorted(REFINEMENT_GENERATORS))}).",
-)
+@draw_options
 @dem_source_options
 @click.option(
     "--policies",

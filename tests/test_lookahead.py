@@ -116,6 +116,65 @@ def test_q_equals_brute_force_monte_carlo(theta):
     assert policy.last_q[action] == max(policy.last_q)
 
 
+@pytest.mark.parametrize("theta", [0.3, 0.9])
+def test_designed_q_is_the_designed_updates_own_law_on_a_fresh_belief(theta):
+    """Under ``designed``, from the initial belief, Q(a) is the exact value over worlds drawn
+    from the terrain's law: the look at z = 1 sets μ' = prior + w(1)·Δ, Δ ~ N(0, σ_noise²), on
+    its footprint (the law of model §12 takes its move's sd as σ − σ' = w(1)·σ_noise; the
+    preposterior √(σ² − σ'²) of a posterior would be 1.3 times wider here and fail).
+    """
+    p = td.Params(rows=4, cols=4, z0=2, z_upd=2, k=0, sigma_noise=3, theta=theta)
+    t = td.make_terrain(p, seed=2, grid=0)
+    b = td.Belief(mu=t.prior.copy(), sigma=np.full(t.shape, p.sigma_noise))
+    # 40 quadrature nodes: the kink of the max costs 10 nodes 0.04 here
+    settings = LookaheadSettings(depth=2, z_lookahead=2, samples=20_000, nodes=40)
+    policy = LookaheadPolicy(p, settings)
+    policy.act(b, (1, 2), 2)
+    w1 = td.belief.schedule(1, p.z_upd, p.k)
+    sigma1 = td.belief.sigma_after(1, p)
+    rng = np.random.default_rng(0)
+    n = 200_000
+    for a in range(5):
+        s = move((1, 2), a, (4, 4))
+        rs, cs, inside = td.grid.footprint_window(s, 1, p.theta, (p.rows, p.cols))
+        seen = {(i, j) for i in range(rs.start, rs.stop) for j in range(cs.start, cs.stop)
+                if inside[i - rs.start, j - cs.start]}  # fmt: skip
+        best = np.full(n, -np.inf)
+        for i in range(p.rows):
+            for j in range(p.cols):
+                d = abs(i - s[0]) + abs(j - s[1])
+                if d > 1:
+                    continue
+                if (i, j) in seen:
+                    m = t.prior[i, j] + w1 * p.sigma_noise * rng.standard_normal(n)
+                    value = m - 0.5 * p.beta * sigma1**2
+                else:
+                    value = np.full(n, t.prior[i, j] - 0.5 * p.beta * p.sigma_noise**2)
+                best = np.maximum(best, value - p.c_move * d)
+        ce = -np.log(np.mean(np.exp(-p.beta * best))) / p.beta
+        assert policy.last_q[a] == pytest.approx(ce - (0.0 if a == NONE else p.c_move), abs=0.02)
+
+
+def test_designed_law_moves_each_look_by_its_marginal_sd():
+    """Over worlds drawn from the default terrain, a cell seen at z = 3 and then at z = 1
+    moves by (w(1) − w(3))·Δ under the designed update: its sd is the law's σ − σ'.
+    """
+    p = td.Params(rows=3, cols=3, z0=4, z_upd=4, k=0, sigma_noise=2)
+    law = look_law(p)
+    sensor = sensor_for(p)
+    moves = []
+    for g in range(3000):
+        t = td.make_terrain(p, seed=7, grid=g)
+        b = td.Belief(mu=t.prior.copy(), sigma=np.full(t.shape, p.sigma_noise))
+        sensor.sense(b, t, (1, 1), 3)
+        before, var = b.mu[1, 1], b.sigma[1, 1] ** 2
+        sensor.sense(b, t, (1, 1), 1)
+        moves.append(b.mu[1, 1] - before)
+    a = float(law.innovation_sd(var, law.posterior_var(var, 1)))
+    assert a == pytest.approx(p.sigma_noise * 0.5, abs=1e-12)  # w(1) − w(3) = 0.75 − 0.25
+    assert np.std(moves) == pytest.approx(a, rel=0.05)
+
+
 def test_last_decision_lands_on_best_ce_and_none_wins_ties():
     p = td.Params(rows=3, cols=3, z0=1, z_upd=1, sensor="gaussian")
     flat = td.Belief(mu=np.zeros((3, 3)), sigma=np.ones((3, 3)))

@@ -36,7 +36,13 @@ from numba import njit
 from numpy.typing import NDArray
 
 from touchdown import kernels
-from touchdown.deployable.predictive import LookLaw, gauss_hermite, look_law, posterior_var
+from touchdown.deployable.predictive import (
+    LookLaw,
+    gauss_hermite,
+    innovation_sd,
+    look_law,
+    posterior_var,
+)
 from touchdown.deployable.settings import LookaheadSettings, _SpecLike, lookahead_settings
 from touchdown.grid import footprint_offsets
 from touchdown.params import Params
@@ -63,8 +69,9 @@ def _collect(
     idx: np.ndarray, shift: np.ndarray, varp: np.ndarray, reach: int,
 ) -> int:  # fmt: skip
     """The cells a look at (s, zp) refines, in footprint (row-major) order: their flat index,
-    the sd √(σ² − σ'²) of their mean's move and σ'². With ``reach`` ≥ 0 only those within L1
-    distance ``reach`` of s (the knowledge gradient's R(s, zp)). Returns how many.
+    the sd of their mean's move (the law's ``innovation_sd``) and σ'². With ``reach`` ≥ 0
+    only those within L1 distance ``reach`` of s (the knowledge gradient's R(s, zp)). Returns
+    how many.
     """
     i0 = s // cols
     j0 = s % cols
@@ -83,7 +90,7 @@ def _collect(
         vp = posterior_var(code, v, s2, sn2)
         if vp < v:
             idx[n] = c
-            shift[n] = math.sqrt(v - vp)
+            shift[n] = innovation_sd(code, v, vp)
             varp[n] = vp
             n += 1
     return n

@@ -82,7 +82,7 @@ class ReferenceLookahead:
         for weight, row in draws:
             mu2, var2 = mu.copy(), var.copy()
             for k, (c, vp) in enumerate(cells):
-                mu2[c] = mu[c] + math.sqrt(var[c] - vp) * row[k]
+                mu2[c] = mu[c] + float(self.law.innovation_sd(var[c], vp)) * row[k]
                 var2[c] = vp
             out.append((weight, mu2, var2))
         return out

@@ -10,7 +10,8 @@ exact Gaussian belief per node instead of a particle set:
   of the root belief and puts the touched cells back when it ends.
 - An *action node* (node, a) moves to s' = T(s, a) at altitude alt − 1 and looks at
   F(s', alt − 1) with the predictive law of :mod:`touchdown.deployable.predictive`:
-  σ'² = posterior_var(σ², alt − 1), μ' = μ + √(σ² − σ'²)·ξ, ξ ~ N(0, 1) per changed cell.
+  σ'² = posterior_var(σ², alt − 1), μ' = μ + a·ξ, ξ ~ N(0, 1) per changed cell, a the law's
+  ``innovation_sd``.
   Its outcome children are widened progressively: visited N times (this visit included) it
   adds a new outcome while it has fewer than k_obs·N^alpha_obs children, otherwise it descends
   into its least visited child (ties: the oldest), the stratified form of POMCPOW's choice in
@@ -49,7 +50,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from touchdown.deployable.predictive import LAW_DESIGNED, LookLaw, look_law, posterior_var
+from touchdown.deployable.predictive import (
+    LAW_DESIGNED,
+    LookLaw,
+    innovation_sd,
+    look_law,
+    posterior_var,
+)
 from touchdown.deployable.settings import POMCPOWSettings, _SpecLike, pomcpow_settings
 from touchdown.grid import footprint_offsets
 from touchdown.kernels import NONE as _NONE
@@ -303,8 +310,9 @@ def _look_span(
     alt: int,
 ) -> None:
     """A look's update of the cells ``first … last`` of one row, branch-free so that it is
-    compiled to vector instructions: μ ← μ + √(σ² − σ'²)·ξ, σ² ← σ'² (an unchanged cell adds
-    √0·ξ = 0). ``s2`` is finite and positive (gaussian) or ``sn2`` the designed σ_new².
+    compiled to vector instructions: μ ← μ + a·ξ, σ² ← σ'² with a = σ − σ' (designed) or
+    √(σ² − σ'²) (gaussian; an unchanged cell adds 0·ξ = 0). ``s2`` is finite and positive
+    (gaussian) or ``sn2`` the designed σ_new².
     """
     lo = np.uint64(first)
     hi = np.uint64(last + 1)
@@ -312,7 +320,7 @@ def _look_span(
         for idx in range(lo, hi):
             v = var[idx]
             vn = min(v, sn2)
-            mu[idx] = mu[idx] + np.sqrt(v - vn) * _normal_at(key, world, idx, alt)
+            mu[idx] = mu[idx] + (np.sqrt(v) - np.sqrt(vn)) * _normal_at(key, world, idx, alt)
             var[idx] = vn
     else:
         for idx in range(lo, hi):
@@ -425,7 +433,7 @@ def _outcome(
             vn = posterior_var(code, v, s2, sn2)
             if vn < v:
                 d_cell[pool] = idx
-                d_mu[pool] = mu[idx] + np.sqrt(v - vn) * _normal_at(key, world, idx, alt)
+                d_mu[pool] = mu[idx] + innovation_sd(code, v, vn) * _normal_at(key, world, idx, alt)
                 d_var[pool] = vn
                 pool += 1
     return pool

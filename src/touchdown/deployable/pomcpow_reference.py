@@ -106,7 +106,7 @@ class _Search:
         changed = vn < v
         idx, v, vn = idx[changed], v[changed], vn[changed]
         xi = np.array([normal_at_plain(self.key, world, int(c), z) for c in idx])
-        mu[idx] = mu[idx] + np.sqrt(v - vn) * xi
+        mu[idx] = mu[idx] + self.law.innovation_sd(v, vn) * xi
         var[idx] = vn
 
     def target(self, mu: np.ndarray, var: np.ndarray, cell: int, z: int) -> int:

@@ -4,13 +4,17 @@ A look at altitude z from cell s refines every cell c of the footprint F(s, z). 
 as the lander can predict it from its belief alone, moves the mean and shrinks the variance:
 
     σ'(c)² = predicted variance after the look (the sensor model's ``predicted_sigma``, §10),
-    μ'(c)  = μ(c) + √(σ(c)² − σ'(c)²)·ξ(c),   ξ(c) ~ N(0, 1) independently per cell.
+    μ'(c)  = μ(c) + a(c)·ξ(c),   ξ(c) ~ N(0, 1) independently per cell,
 
-For ``gaussian`` this is exact: the outcome o(c) ~ N(μ(c), σ(c)² + s(z)²) and the Kalman
-update make μ' Gaussian with the preposterior variance σ² − σ'² (the law of total variance).
-For ``designed`` the update is not a posterior; the planners assume the same law with the
-designed σ' = min(σ, σ_new(z)) — the law a lander that took its σ for a posterior would
-predict. It is misspecified there, as ``mcts-belief``'s world model is (docs/model.md §12).
+with the move's sd a(c) the sensor's (:func:`innovation_sd`). For ``gaussian``
+a = √(σ² − σ'²), and the law is exact: the outcome o(c) ~ N(μ(c), σ(c)² + s(z)²) and the
+Kalman update make μ' Gaussian with the preposterior variance σ² − σ'² (the law of total
+variance). For ``designed`` the update is not a posterior: a look sets μ = prior + w(z)·Δ, so
+its move is (w(z) − w(z_prev))·Δ with Δ ~ N(0, σ_noise²) (§2), of sd
+σ_noise·(w(z) − w(z_prev)) = σ − σ' with the designed σ' = min(σ, σ_new(z)). The planners take
+a = σ − σ': each move's exact marginal law, the moves of one cell taken as independent (their
+correlation — every move a multiple of the same Δ — is what ``decode`` reads, §11). It is
+misspecified there, as ``mcts-belief``'s world model is (docs/model.md §12).
 """
 
 from __future__ import annotations
@@ -61,6 +65,24 @@ class LookLaw:
         if s2 == 0.0:
             return np.zeros_like(v)
         return v * s2 / (v + s2)
+
+    def innovation_sd(self, var: Array | float, var_post: Array | float) -> Array:
+        """The sd a of μ's move in a look that takes σ² = ``var`` to σ'² = ``var_post``,
+        elementwise (module docstring).
+        """
+        v = np.asarray(var, dtype=np.float64)
+        vp = np.asarray(var_post, dtype=np.float64)
+        if self.code == LAW_DESIGNED:
+            return np.sqrt(v) - np.sqrt(vp)
+        return np.sqrt(np.maximum(v - vp, 0.0))
+
+
+@njit_plain
+def innovation_sd(code: int, var: float, var_post: float) -> float:
+    """Compiled :meth:`LookLaw.innovation_sd` of one cell: σ − σ' (designed) or √(σ² − σ'²)."""
+    if code == LAW_DESIGNED:
+        return math.sqrt(var) - math.sqrt(var_post)
+    return math.sqrt(max(var - var_post, 0.0))
 
 
 @njit_plain

@@ -35,8 +35,10 @@ N_BOOT = 2000
 #: Resample counts held at once (8 MB: a chunk that stays in cache draws and counts several
 #: times faster than a large one; the chunking never changes the resamples, see _draw).
 _CHUNK_ELEMENTS = 1_000_000
-#: Resample counts kept between calls, per (n, n_boot, seed) (200 MB each at most, six kept).
-_CACHE_ELEMENTS = 25_000_000
+#: Resample counts kept between calls, per (n, n_boot, seed), held as 16-bit integers where
+#: n < 65,536 (400 MB each at most, six kept): 10,000 resamples of 20,000 grids (the
+#: ``paper-large`` claims) take 8 s to draw and under 0.2 s to widen back to floats.
+_CACHE_ELEMENTS = 200_000_000
 #: A resample whose own largest −β·v lies more than this below the whole sample's gets its
 #: log-sum-exp shifted by its own maximum (below it the shared shift cannot underflow: every
 #: term that matters is above e^(−300 − 40), a normal double).
@@ -79,7 +81,8 @@ def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray
     continuations of a bootstrap, are drawn chunk by chunk, never held whole.
     """
     if start == 0 and n * stop <= _CACHE_ELEMENTS:
-        yield from _cached_resamples(n, stop, seed)
+        for kept in _cached_resamples(n, stop, seed):
+            yield kept.astype(np.float64)
         return
     rng = np.random.default_rng(seed)
     done = 0
@@ -95,8 +98,10 @@ def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray
 
 
 @functools.lru_cache(maxsize=6)
-def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.float64], ...]:
-    chunks = tuple(_draw(n, n_boot, np.random.default_rng(seed), seed, 0))
+def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.integer], ...]:
+    """The chunks of :func:`_draw`, kept as the smallest unsigned integers that hold n."""
+    kind = np.uint16 if n < 2**16 else np.uint32
+    chunks = tuple(c.astype(kind) for c in _draw(n, n_boot, np.random.default_rng(seed), seed, 0))
     for chunk in chunks:
         chunk.flags.writeable = False
     return chunks

@@ -100,8 +100,9 @@ def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray
 @functools.lru_cache(maxsize=6)
 def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.integer], ...]:
     """The chunks of :func:`_draw`, kept as the smallest unsigned integers that hold n."""
-    kind = np.uint16 if n < 2**16 else np.uint32
-    chunks = tuple(c.astype(kind) for c in _draw(n, n_boot, np.random.default_rng(seed), seed, 0))
+    kind: type[np.integer] = np.uint16 if n < 2**16 else np.uint32
+    drawn = _draw(n, n_boot, np.random.default_rng(seed), seed, 0)
+    chunks: tuple[NDArray[np.integer], ...] = tuple(c.astype(kind) for c in drawn)
     for chunk in chunks:
         chunk.flags.writeable = False
     return chunks

@@ -286,21 +286,36 @@ def test_readme_claims_summary_is_generated_from_the_claims_tables(tmp_path: Pat
     assert copy.read_text() == readme.read_text()
 
 
-def test_readme_prose_after_the_claims_cites_the_committed_numbers() -> None:
-    """Every number with two or more decimals in the README's hand-written paragraph on
-    products (g) and (h) is a number of the committed tables (rounded as written).
+def test_readme_paragraph_past_the_paper_is_generated_from_the_committed_tables(
+    tmp_path: Path,
+) -> None:
+    """The README's paragraph on products (g) and (h) is the generated block; it quotes the
+    leak row and the headline tables, and its wording follows them.
     """
-    text = (ROOT / "README.md").read_text()
-    start = text.index("Past the paper (products (g) and (h))")
-    paragraph = text[start : text.index("\n\n", start)]
-    numbers = re.findall(r"(?<![\w.])\d+\.\d{2,3}(?![\d])", paragraph)
-    assert len(numbers) >= 5
-    values = []
-    for path in (ROOT / "docs" / "results" / "tables").glob("*.csv"):
-        frame = pd.read_csv(path)
-        values.append(frame.select_dtypes("number").to_numpy(dtype=float).ravel())
-    pool = np.concatenate(values)
-    pool = pool[np.isfinite(pool)]
-    for number in numbers:
-        digits = len(number.split(".")[1])
-        assert np.any(np.round(pool, digits) == float(number)), number
+    from touchdown.experiments.report.readme import headline_block, readme_block, update_readme
+    from touchdown.experiments.report.readme_past import PAST_END, PAST_START, past_block
+
+    results = ROOT / "docs" / "results"
+    block = past_block(results)
+    assert readme_block(ROOT / "README.md", PAST_START, PAST_END) == block
+    leak = pd.read_csv(results / "tables" / "sensing_leak.csv")
+    row = leak[(leak["k"] == 15) & (leak["sigma_noise"] == 5)].iloc[0]
+    assert f"reaches CE {row['decode CE']:.2f} at (15, 5)" in block
+    gaussian = pd.read_csv(results / "tables" / "primary_gaussian.csv").set_index("policy")
+    assert f"{gaussian.loc['mcts-belief', 'ce']:.2f} gaussian" in block
+    # built tables: mcts-belief above Mean under one sensor is "not below", no lunar table
+    tables = tmp_path / "out" / "tables"
+    tables.mkdir(parents=True)
+    for name in ("primary", "primary_gaussian"):
+        frame = pd.read_csv(results / "tables" / f"{name}.csv")
+        frame.loc[frame["policy"] == "mcts-belief", "ce"] = 99.0 if name == "primary" else 1.0
+        frame.to_csv(tables / f"{name}.csv", index=False)
+    leak.to_csv(tables / "sensing_leak.csv", index=False)
+    built = past_block(tmp_path / "out")
+    assert "lands not below greedy Mean" in built and "CE 99.00 designed" in built
+    assert "lunar" not in built
+    readme = tmp_path / "README.md"  # a report rewrites the paragraph with the headline
+    headline = headline_block(tmp_path / "out")
+    readme.write_text(f"{headline}\n\n{PAST_START}\nstale\n{PAST_END}\n")
+    assert update_readme(readme, tmp_path / "out")
+    assert readme.read_text() == f"{headline}\n\n{built}\n"

@@ -21,6 +21,33 @@ def test_best_heuristic_is_chosen_on_the_rows_it_is_given_and_never_a_planner():
     assert best_heuristic(frame[frame["policy"] == "anticipate"], 0.5) is None
 
 
+@pytest.mark.parametrize(
+    "policy",
+    ["anticipate", "lookahead:depth=2", "pomcpow", "learned:path=a.zip", "searched", "decode",
+     "mcts-belief", "oracle-exact"],
+)  # fmt: skip
+def test_planners_learned_baselines_and_references_are_no_closed_form_heuristic(policy):
+    from touchdown.experiments.report.base import is_heuristic
+
+    assert not is_heuristic(policy)
+    assert is_heuristic("cvar:explore:alpha=0.25") and is_heuristic("entropic-max")
+
+
+def test_sensing_tables_name_the_best_heuristic_not_a_planner_that_beat_it():
+    """The sensing product's "best heuristic" is a closed-form one even where ``anticipate``
+    (run in the same regime by product (i)) scored higher.
+    """
+    from touchdown.experiments.report.sensing import best_heuristic as sensing_best
+
+    rng = np.random.default_rng(1)
+    rows = [
+        {"policy": policy, "grid": g, "seed": 0, "landing_value": v}
+        for policy, shift in (("mean", 0.0), ("cvar:explore:alpha=0.25", 1.0), ("anticipate", 3))
+        for g, v in enumerate(rng.normal(10 + shift, 1, 100))
+    ]
+    assert sensing_best(pd.DataFrame(rows), 0.5) == "cvar:explore:alpha=0.25"
+
+
 def test_report_of_a_deployable_study_has_product_i_only(tmp_path):
     from touchdown.experiments.config import parse_experiment
     from touchdown.experiments.report import write_report

@@ -28,7 +28,12 @@ from touchdown.files import atomic_write  # noqa: E402
 from touchdown.metrics import certainty_equivalent, p1  # noqa: E402
 from touchdown.params import Params  # noqa: E402
 from touchdown.plots import is_reference  # noqa: E402
-from touchdown.policies import HEURISTIC_POLICIES, PAPER_POLICIES, PolicySpec  # noqa: E402
+from touchdown.policies import (  # noqa: E402
+    DEPLOYABLE_POLICIES,
+    HEURISTIC_POLICIES,
+    PAPER_POLICIES,
+    PolicySpec,
+)
 from touchdown.results import WORLD, once_per_world, with_defaults  # noqa: E402
 
 #: The paper's headline regime (k, σ_noise).
@@ -294,9 +299,22 @@ def per_policy(frame: pd.DataFrame, beta: float) -> dict[str, tuple[float, float
     }
 
 
+#: Lander policies that are not closed-form heuristics although they read only the belief:
+#: the deployable belief-space planners (§12) and the learned baselines (product (j)).
+NOT_HEURISTICS = (*DEPLOYABLE_POLICIES, "learned", "searched")
+
+
 def is_heuristic(policy: str) -> bool:
-    """A closed-form policy of the lander (not MCTS, not a reference, not a diagnostic)."""
-    return not (is_reference(policy) or policy.startswith("mcts") or policy.startswith("decode"))
+    """A closed-form policy of the lander (not MCTS, not a reference, not a diagnostic, not a
+    deployable planner or a learned baseline).
+    """
+    name = policy.split(":")[0]
+    return not (
+        is_reference(policy)
+        or name.startswith("mcts")
+        or name.startswith("decode")
+        or name in NOT_HEURISTICS
+    )
 
 
 def label(policy: str) -> str:

@@ -37,7 +37,7 @@ def _leak(tables: Path) -> str | None:
     return (
         f"the designed update leaks the truth — `decode`, greedy on the inverted belief, reaches "
         f"CE {row['decode CE']:.2f} at (15, 5), against {row['Blackbox CE']:.2f} for the "
-        f"truth-reading MCTS Blackbox and {row['best CE']:.2f} for the best lander policy there "
+        f"truth-reading MCTS Blackbox and {row['best CE']:.2f} for the best heuristic there "
         f"({row['best heuristic']})"
     )
 

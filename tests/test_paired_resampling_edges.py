@@ -97,3 +97,20 @@ def test_chunked_draws_cover_the_resamples_once_and_keep_few_states(monkeypatch)
     for seed in (2, 3):
         list(itertools.islice(paired._draw(10, 4, np.random.default_rng(seed), seed, 0), 20))
     assert list(paired._STATES) == [(10, 2, 4), (10, 3, 4)]  # the oldest one dropped
+
+
+def test_kept_resamples_stay_within_their_byte_budget_and_equal_fresh_draws(monkeypatch):
+    """The kept counts are evicted oldest first beyond ``_KEPT_BYTES`` (the newest always
+    stays), and a set drawn again after eviction is the same resamples.
+    """
+    paired._cached_resamples.cache_clear()
+    first = [c.copy() for c in paired._resamples(300, 50, seed=4)]
+    one_set = paired._cached_resamples.nbytes()
+    assert one_set == 300 * 50 * 2  # 16-bit counts
+    monkeypatch.setattr(paired, "_KEPT_BYTES", int(1.5 * one_set))
+    list(paired._resamples(301, 50, seed=4))
+    assert paired._cached_resamples.nbytes() == 301 * 50 * 2  # the older set went
+    again = list(paired._resamples(300, 50, seed=4))
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    assert all(a.dtype == np.float64 for a in again)
+    paired._cached_resamples.cache_clear()

@@ -16,7 +16,7 @@ bootstrap is ``[n_boot, m]`` of the metric of every column under each resample o
 
 from __future__ import annotations
 
-import functools
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -35,10 +35,10 @@ N_BOOT = 2000
 #: Resample counts held at once (8 MB: a chunk that stays in cache draws and counts several
 #: times faster than a large one; the chunking never changes the resamples, see _draw).
 _CHUNK_ELEMENTS = 1_000_000
-#: Resample counts kept between calls, per (n, n_boot, seed), held as 16-bit integers where
-#: n < 65,536 (400 MB each at most, six kept): 10,000 resamples of 20,000 grids (the
-#: ``paper-large`` claims) take 8 s to draw and under 0.2 s to widen back to floats.
+#: Resample sets of at most this many counts are kept between calls (:class:`_KeptResamples`).
 _CACHE_ELEMENTS = 200_000_000
+#: Bytes of kept resample counts, in all.
+_KEPT_BYTES = 1_000_000_000
 #: A resample whose own largest −β·v lies more than this below the whole sample's gets its
 #: log-sum-exp shifted by its own maximum (below it the shared shift cannot underflow: every
 #: term that matters is above e^(−300 − 40), a normal double).
@@ -76,9 +76,10 @@ def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray
     grid is drawn), from one seeded stream of grid indices (``default_rng(seed)``), so every
     metric and every set of columns of the same grids sees the same resamples, and resample r
     is the same whatever ``start`` and ``stop``: a bootstrap of B' resamples begins with the
-    one of B < B'. The last six (n, n_boot, seed) from 0 up to :data:`_CACHE_ELEMENTS` counts
-    are kept (a report evaluates many contrasts on the same grids); larger ones, and the
-    continuations of a bootstrap, are drawn chunk by chunk, never held whole.
+    one of B < B'. The latest (n, n_boot, seed) from 0 up to :data:`_CACHE_ELEMENTS` counts
+    are kept, :data:`_KEPT_BYTES` in all (a report evaluates many contrasts on the same
+    grids); larger ones, and the continuations of a bootstrap, are drawn chunk by chunk, never
+    held whole.
     """
     if start == 0 and n * stop <= _CACHE_ELEMENTS:
         for kept in _cached_resamples(n, stop, seed):
@@ -97,15 +98,43 @@ def _resamples(n: int, stop: int, seed: int, start: int = 0) -> Iterator[NDArray
         done += size
 
 
-@functools.lru_cache(maxsize=6)
-def _cached_resamples(n: int, n_boot: int, seed: int) -> tuple[NDArray[np.integer], ...]:
-    """The chunks of :func:`_draw`, kept as the smallest unsigned integers that hold n."""
-    kind: type[np.integer] = np.uint16 if n < 2**16 else np.uint32
-    drawn = _draw(n, n_boot, np.random.default_rng(seed), seed, 0)
-    chunks: tuple[NDArray[np.integer], ...] = tuple(c.astype(kind) for c in drawn)
-    for chunk in chunks:
-        chunk.flags.writeable = False
-    return chunks
+class _KeptResamples:
+    """The resample counts of the last (n, n_boot, seed) asked for, up to
+    :data:`_KEPT_BYTES` in all (the newest always kept), as the smallest unsigned integers
+    that hold n: ``paper-large``'s 10,000 resamples of 20,000 grids take 8 s to draw, 400 MB
+    to keep and under 0.2 s to widen back to floats.
+    """
+
+    def __init__(self) -> None:
+        self._kept: OrderedDict[tuple[int, int, int], tuple[NDArray[np.integer], ...]] = (
+            OrderedDict()
+        )
+
+    def __call__(self, n: int, n_boot: int, seed: int) -> tuple[NDArray[np.integer], ...]:
+        key = (n, n_boot, seed)
+        if key in self._kept:
+            self._kept.move_to_end(key)
+            return self._kept[key]
+        kind: type[np.integer] = np.uint16 if n < 2**16 else np.uint32
+        drawn = _draw(n, n_boot, np.random.default_rng(seed), seed, 0)
+        chunks: tuple[NDArray[np.integer], ...] = tuple(c.astype(kind) for c in drawn)
+        for chunk in chunks:
+            chunk.flags.writeable = False
+        self._kept[key] = chunks
+        while len(self._kept) > 1 and self.nbytes() > _KEPT_BYTES:
+            self._kept.popitem(last=False)
+        return chunks
+
+    def nbytes(self) -> int:
+        """Bytes held."""
+        return sum(c.nbytes for chunks in self._kept.values() for c in chunks)
+
+    def cache_clear(self) -> None:
+        """Forget every kept resample set."""
+        self._kept.clear()
+
+
+_cached_resamples = _KeptResamples()
 
 
 def _draw(

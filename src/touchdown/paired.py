@@ -158,10 +158,13 @@ def _draw(
     _STATES[(n, seed, done)] = dict(rng.bit_generator.state)
 
 
-def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
+def _resampled_metric(
+    v: Array, counts: Array, name: str, beta: float, orders: list[NDArray[np.intp]] | None = None
+) -> Array:
     """The metric of every column of ``v`` ``[n, m]`` under each resample ``counts``
     ``[B, n]``: ``[B, m]``, equal to the metric of the resampled values themselves (the
-    percentile with numpy's linear interpolation), without building them.
+    percentile with numpy's linear interpolation), without building them. ``orders``: each
+    column's stable ascending argsort, for ``p1`` (computed here when not given).
     """
     n = v.shape[0]
     if name == "mean":
@@ -175,6 +178,8 @@ def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
         with np.errstate(divide="ignore"):
             lse = np.log(counts @ np.exp(x - top) / n) + top
         for j in range(v.shape[1]):
+            if top[j] - x[:, j].min() <= _LSE_GUARD:
+                continue  # every resample's own maximum is within the guard of the shared one
             own = _resample_max(x[:, j], counts)
             far = np.flatnonzero(top[j] - own > _LSE_GUARD)
             if far.size:
@@ -191,7 +196,7 @@ def _resampled_metric(v: Array, counts: Array, name: str, beta: float) -> Array:
         # draws over the lowest `head` sorted grids first, all of them only where that is short.
         head = min(n, 2 * hi + 64)
         for j in range(v.shape[1]):
-            order = np.argsort(v[:, j], kind="stable")
+            order = orders[j] if orders is not None else np.argsort(v[:, j], kind="stable")
             ranked = v[order, j]
             cum = np.cumsum(counts[:, order[:head]], axis=1)
             short = cum[:, -1] <= hi
@@ -253,7 +258,12 @@ def resampled(values: Array, name: str, beta: float, start: int, stop: int, seed
     (the stream continues from a kept state, so a bootstrap grows without redrawing).
     """
     n = values.shape[0]
-    chunks = [_resampled_metric(values, c, name, beta) for c in _resamples(n, stop, seed, start)]
+    orders = None
+    if name == "p1":  # the columns' order, once for every chunk
+        orders = [np.argsort(values[:, j], kind="stable") for j in range(values.shape[1])]
+    chunks = [
+        _resampled_metric(values, c, name, beta, orders) for c in _resamples(n, stop, seed, start)
+    ]
     return np.concatenate(chunks, axis=0) if chunks else np.empty((0, values.shape[1]))
 
 

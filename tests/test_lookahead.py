@@ -121,7 +121,7 @@ def test_designed_q_is_the_designed_updates_own_law_on_a_fresh_belief(theta):
     """Under ``designed``, from the initial belief, Q(a) is the exact value over worlds drawn
     from the terrain's law: the look at z = 1 sets μ' = prior + w(1)·Δ, Δ ~ N(0, σ_noise²), on
     its footprint (the law of model §12 takes its move's sd as σ − σ' = w(1)·σ_noise; the
-    preposterior √(σ² − σ'²) of a posterior would be 1.3 times wider here and fail).
+    preposterior √(σ² − σ'²) of a posterior would be 1.7 times wider here and fail).
     """
     p = td.Params(rows=4, cols=4, z0=2, z_upd=2, k=0, sigma_noise=3, theta=theta)
     t = td.make_terrain(p, seed=2, grid=0)

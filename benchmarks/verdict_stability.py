@@ -18,6 +18,7 @@ every product costs about 20 CPU-minutes.)
 from __future__ import annotations
 
 import argparse
+import contextlib
 import multiprocessing
 import os
 import re
@@ -100,23 +101,17 @@ def main(argv: list[str] | None = None) -> int:
           f"level {LEVEL:g} per side (Holm), tie tolerance {TOLERANCE:g}")  # fmt: skip
     print(f"# products {', '.join(products)}; {args.jobs} job(s)", flush=True)
     by_seed: dict[int, list[tuple[str, ClaimResult]]] = {}
-    if args.jobs > 1:
-        with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
-            for seed, seconds, claims in pool.imap_unordered(_decide, range(args.seeds)):
-                by_seed[seed] = claims
-                print(f"# seed {seed}: {len(claims)} claims in {seconds:.1f} s", flush=True)
-    else:
-        for seed in range(args.seeds):
-            _, seconds, by_seed[seed] = _decide(seed)
-            print(f"# seed {seed}: {len(by_seed[seed])} claims in {seconds:.1f} s", flush=True)
+    pool = multiprocessing.get_context("fork").Pool(args.jobs) if args.jobs > 1 else None
+    with pool or contextlib.nullcontext():
+        runs = (
+            pool.imap_unordered(_decide, range(args.seeds))
+            if pool
+            else map(_decide, range(args.seeds))
+        )
+        for seed, seconds, claims in runs:
+            by_seed[seed] = claims
+            print(f"# seed {seed}: {len(claims)} claims in {seconds:.1f} s", flush=True)
     decided = [by_seed[seed] for seed in range(args.seeds)]
-    for seed, run in enumerate(decided):
-        differ = [
-            c.claim for (_, c), (_, c0) in zip(run, decided[0], strict=True)
-            if c.verdict != c0.verdict
-        ]  # fmt: skip
-        print(f"# seed {seed}: {len(differ)} verdicts differ from seed 0"
-              + "".join(f"\n#   {c}" for c in differ))  # fmt: skip
     first = decided[0]
     changed = 0
     print(f"| {'product':<7} | {'verdict (seed 0)':<28} | {'seeds that differ':<17} | claim")

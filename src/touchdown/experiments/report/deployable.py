@@ -82,7 +82,7 @@ def best_heuristic(tuning: pd.DataFrame, beta: float) -> str | None:
     """The heuristic of highest CE on the tuning rows (first in row order on a tie)."""
     best, best_ce = None, -np.inf
     for policy, group in tuning.groupby("policy", sort=False):
-        if not is_heuristic(str(policy)) or _name(str(policy)) in PLANNERS:
+        if not is_heuristic(str(policy)):  # never a planner (§12) nor an MCTS
             continue
         ce = float(certainty_equivalent(group["landing_value"].to_numpy(), beta))
         if ce > best_ce:

@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from touchdown.errors import TouchdownError
-from touchdown.experiments.report.deployable import BOUND, BOUND3
+from touchdown.experiments.report.deployable import BOUND, BOUND3, PLANNERS
 from touchdown.experiments.report.readme_past import PAST_END, PAST_START, past_block
 from touchdown.files import atomic_write
 
@@ -63,8 +63,6 @@ DEPLOYABLE_START = (
 DEPLOYABLE_END = "<!-- deployable:end -->"
 #: Product (i)'s table of the headline regime under the honest sensor.
 DEPLOYABLE_TABLE = "deployable_smooth_gaussian_15p0_5p0"
-#: The deployable planners the README names (the best of them by CE is shown).
-_PLANNERS = ("anticipate", "lookahead", "pomcpow", "mcts-belief")
 
 
 def deployable_block(results: str | Path) -> str:
@@ -77,7 +75,7 @@ def deployable_block(results: str | Path) -> str:
     table = pd.read_csv(path)
     base = pd.read_csv(Path(results) / "tables" / f"{DEPLOYABLE_TABLE}_base.csv")
     names = table["policy"].str.split(":").str[0]
-    planners = table[names.isin(_PLANNERS)].sort_values("ce", ascending=False)
+    planners = table[names.isin(PLANNERS)].sort_values("ce", ascending=False)
     # the tightest bound the report computed (L = 3 at this regime, else L = 2)
     bound = next((b for b in (BOUND3, BOUND) if b in set(table["policy"])), "")
     picks = [
